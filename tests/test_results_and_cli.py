@@ -1,0 +1,112 @@
+"""Result files (CSV / JSON / PNG, atomic), the study registry and the command line."""
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import studies
+from vibroacoustic.cli import main
+from vibroacoustic.results import (
+    Panel,
+    StudyResult,
+    atomic_write,
+    format_value,
+    read_panel_csv,
+    write_study,
+)
+
+
+@pytest.mark.parametrize("value, text", [(5e6, "5e6"), (1e7, "1e7"), (2.5e8, "2.5e8"),
+                                         (60, "60"), (0.005, "0.005"), (1e-4, "1e-4")])
+def test_format_value(value, text):
+    assert format_value(value) == text
+
+
+def test_panel_csv_round_trip(tmp_path):
+    f = np.array([10.0, 20.0, 30.0])
+    panel = Panel("p", "t", f, {"a=1": f * 2, "b": -f}, "y (dB)")
+    result = StudyResult("demo", (panel,), {"note": np.float64(1.5)})
+    paths = write_study(result, tmp_path)
+    assert {p.name for p in paths} == {"p.csv", "p.png", "metadata.json"}
+    freq, curves = read_panel_csv(tmp_path / "demo" / "p.csv")
+    np.testing.assert_array_equal(freq, f)
+    np.testing.assert_array_equal(curves["a=1"], f * 2)
+    meta = json.loads((tmp_path / "demo" / "metadata.json").read_text())
+    assert meta["note"] == 1.5 and meta["versions"]["numpy"] == np.__version__
+    assert (tmp_path / "demo" / "p.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    mask = os.umask(0)
+    os.umask(mask)
+    assert (tmp_path / "demo" / "p.csv").stat().st_mode & 0o777 == 0o666 & ~mask
+
+
+def test_atomic_write_leaves_nothing_on_failure(tmp_path):
+    target = tmp_path / "out.csv"
+    target.write_text("old")
+    with pytest.raises(RuntimeError):
+        with atomic_write(target) as handle:
+            handle.write("half")
+            raise RuntimeError("crash")
+    assert target.read_text() == "old"
+    assert os.listdir(tmp_path) == ["out.csv"]
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(curves={"a,b": np.ones(2)}), r"curve name 'a,b' is not allowed"),
+    (dict(curves={"a": np.ones(3)}), r"curve 'a' has shape \(3,\), freq_hz has shape \(2,\)"),
+    (dict(xscale="semilog"), r"xscale='semilog' is not allowed"),
+])
+def test_bad_panel(kwargs, match):
+    args = dict(name="p", title="t", freq_hz=np.ones(2), curves={"a": np.ones(2)}, ylabel="y")
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=match):
+        Panel(**args)
+
+
+def test_every_registered_study_runs_and_names_its_curves():
+    """Each study module matches the registry and returns panels whose curve names carry
+    their parameter values, as the CSV headers must."""
+    for name in studies.STUDIES:
+        module = studies.load(name)
+        assert module.NAME == name and module.DESCRIPTION == studies.STUDIES[name]
+        result = module.run()
+        assert result.study == name and result.panels
+        assert result.metadata["natural_frequencies_hz"]
+    fig06 = studies.load("fig06").run()
+    assert list(fig06.panel("fig06a").curves) == ["single_stage_rigid", "two_stage_rigid"]
+    assert list(fig06.panel("fig06b").curves) == ["single_stage_elastic", "two_stage_elastic"]
+    fig08 = studies.load("fig08").run()
+    assert "two_stage_elastic_k1=5e6" in fig08.panel("fig08a").curves
+    assert "two_stage_elastic_k2=2e7" in fig08.panel("fig08b").curves
+
+
+def test_cli_study_writes_csv_png_metadata(tmp_path):
+    assert main(["-q", "study", "fig06", "--out", str(tmp_path)]) == 0
+    folder = tmp_path / "fig06"
+    assert sorted(p.name for p in folder.iterdir()) == [
+        "fig06a.csv", "fig06a.png", "fig06b.csv", "fig06b.png", "metadata.json"]
+    header = (folder / "fig06b.csv").read_text().splitlines()[0]
+    assert header == "freq_hz,single_stage_elastic,two_stage_elastic"
+    meta = json.loads((folder / "metadata.json").read_text())
+    assert meta["natural_frequencies_hz"]["fig06b"]["two_stage_elastic"] == pytest.approx(
+        [31.45, 87.41, 463.99], abs=0.01)
+    assert meta["wall_time_s"] >= 0
+
+
+def test_cli_list_and_errors(capsys):
+    assert main(["study", "--list"]) == 0
+    listed = capsys.readouterr().out
+    assert all(name in listed for name in ("fig06", "fig10", "lumped"))
+    assert main(["study", "fig99"]) == 2
+    assert "study='fig99' is not allowed" in capsys.readouterr().err
+    assert main(["study"]) == 2
+
+
+def test_console_entry_point_help():
+    """The installed command answers --help (run as a subprocess, as a user would)."""
+    out = subprocess.run([sys.executable, "-m", "vibroacoustic", "--help"], capture_output=True,
+                         text=True, check=True)
+    assert "study" in out.stdout and "usage: vibroacoustic" in out.stdout

@@ -1,0 +1,98 @@
+"""Command line: ``vibroacoustic study --list`` and ``vibroacoustic study NAME [--out DIR]``."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from . import __version__
+
+__all__ = ["main", "build_parser"]
+
+logger = logging.getLogger("vibroacoustic")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``vibroacoustic`` command."""
+    parser = argparse.ArgumentParser(
+        prog="vibroacoustic",
+        description="Vibration and underwater noise of autonomous underwater gliders "
+        "with single- and two-stage rubber-ring isolators (after Liu et al. 2022).",
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    verbosity = parser.add_mutually_exclusive_group()
+    verbosity.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
+    verbosity.add_argument("-q", "--quiet", action="store_true", help="log warnings only")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    study = sub.add_parser("study", help="run a study (figures of the paper and beyond)",
+                           description="Run studies; each writes DIR/<study>/ with one CSV "
+                           "and one PNG per figure panel and a metadata.json.")
+    study.add_argument("names", nargs="*", metavar="NAME",
+                       help="study or group name(s); see --list")
+    study.add_argument("--list", action="store_true", help="list the studies and exit")
+    study.add_argument("--out", type=Path, default=Path("results"), metavar="DIR",
+                       help="output folder (default: ./results)")
+    study.add_argument("--no-plots", action="store_true", help="write CSV and metadata only")
+    return parser
+
+
+def _configure_logging(verbose: bool, quiet: bool) -> None:
+    """Log this package at INFO (DEBUG with -v, WARNING with -q), other packages at WARNING."""
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s",
+                        stream=sys.stderr)
+    level = logging.DEBUG if verbose else logging.WARNING if quiet else logging.INFO
+    for name in ("vibroacoustic", "studies", "geometry"):
+        logging.getLogger(name).setLevel(level)
+
+
+def _run_studies(args: argparse.Namespace) -> int:
+    import studies
+    from tqdm import tqdm
+    from tqdm.contrib.logging import logging_redirect_tqdm
+
+    from .results import write_study
+
+    if args.list:
+        catalogue = studies.describe()
+        width = max(map(len, catalogue))
+        for name, text in catalogue.items():
+            default = "  [default]" if name == studies.DEFAULT_STUDY else ""
+            print(f"{name:<{width}}  {text}{default}")
+        return 0
+    if not args.names:
+        print("vibroacoustic study: give a NAME or --list", file=sys.stderr)
+        return 2
+    try:
+        names = [n for arg in args.names for n in studies.resolve(arg)]
+    except ValueError as err:
+        print(f"vibroacoustic study: {err}", file=sys.stderr)
+        return 2
+    with logging_redirect_tqdm():
+        for name in tqdm(names, desc="studies", unit="study", disable=len(names) < 2):
+            start = time.perf_counter()
+            result = studies.load(name).run()
+            result.metadata["wall_time_s"] = round(time.perf_counter() - start, 3)
+            paths = write_study(result, args.out, plots=not args.no_plots)
+            logger.info("%s: %d files in %s (%.2f s)", name, len(paths), args.out / name,
+                        result.metadata["wall_time_s"])
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``vibroacoustic`` command; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    _configure_logging(args.verbose, args.quiet)
+    if args.command == "study":
+        return _run_studies(args)
+    parser.print_help()
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

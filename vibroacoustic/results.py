@@ -1,0 +1,238 @@
+"""Study results: curves against frequency, written atomically as CSV, JSON and PNG.
+
+A :class:`Panel` is one figure panel: a frequency axis and named curves. A
+:class:`StudyResult` is a study's panels with its metadata. :func:`write_study` writes
+
+``DIR/<study>/<panel>.csv``
+    first column ``freq_hz``, then one column per curve, headed by the curve's name
+    (e.g. ``two_stage_elastic_k1=5e6``);
+``DIR/<study>/<panel>.png``
+    the curves with labelled axes and units;
+``DIR/<study>/metadata.json``
+    parameters, versions, solver and timings.
+
+Every file is written to a temporary name in the same folder and then renamed, so a
+crash never leaves a half-written file under the final name.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import datetime as _dt
+import json
+import logging
+import os
+import platform
+import sys
+import tempfile
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+
+__all__ = [
+    "Panel",
+    "StudyResult",
+    "atomic_write",
+    "format_value",
+    "package_versions",
+    "read_panel_csv",
+    "write_json",
+    "write_panel_csv",
+    "write_study",
+]
+
+logger = logging.getLogger(__name__)
+
+
+def format_value(value: float) -> str:
+    """Short, exact-looking text for a parameter value in a curve name.
+
+    ``5e6 -> "5e6"``, ``2.5e7 -> "2.5e7"``, ``60 -> "60"``, ``0.005 -> "0.005"``.
+    """
+    v = float(value)
+    if v != 0 and (abs(v) >= 1e4 or abs(v) < 1e-3):
+        mantissa, exponent = f"{v:.6e}".split("e")
+        mantissa = mantissa.rstrip("0").rstrip(".")
+        return f"{mantissa}e{int(exponent)}"
+    return f"{v:.6g}"
+
+
+@dataclass(frozen=True)
+class Panel:
+    """One figure panel: curves sampled at common frequencies.
+
+    Parameters
+    ----------
+    name : str
+        File stem, e.g. ``"fig06a"``.
+    title : str
+        Plot title.
+    freq_hz : array
+        Frequencies, Hz.
+    curves : mapping of str to array
+        Curve name (the CSV header) to values at ``freq_hz``.
+    ylabel : str
+        Quantity and unit of the curves, e.g. ``"Force transmission ratio (dB)"``.
+    xscale : {"linear", "log"}
+        Frequency axis of the plot.
+    """
+
+    name: str
+    title: str
+    freq_hz: np.ndarray
+    curves: Mapping[str, np.ndarray]
+    ylabel: str
+    xscale: str = "linear"
+
+    def __post_init__(self) -> None:
+        freq = np.asarray(self.freq_hz, dtype=float)
+        if freq.ndim != 1 or freq.size == 0:
+            raise ValueError(f"freq_hz.shape={freq.shape} is not allowed: must be 1-D, non-empty")
+        curves = {}
+        for key, values in self.curves.items():
+            if not isinstance(key, str) or not key or any(c in key for c in ',"\n'):
+                raise ValueError(
+                    f"curve name {key!r} is not allowed: must be non-empty without , \" or newline"
+                )
+            arr = np.asarray(values)
+            if arr.shape != freq.shape:
+                raise ValueError(
+                    f"curve {key!r} has shape {arr.shape}, freq_hz has shape {freq.shape}"
+                )
+            curves[key] = arr
+        if self.xscale not in ("linear", "log"):
+            raise ValueError(f"xscale={self.xscale!r} is not allowed: must be 'linear' or 'log'")
+        object.__setattr__(self, "freq_hz", freq)
+        object.__setattr__(self, "curves", curves)
+
+
+@dataclass(frozen=True)
+class StudyResult:
+    """The panels of one study and its metadata (JSON-serialisable)."""
+
+    study: str
+    panels: tuple[Panel, ...]
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+    def panel(self, name: str) -> Panel:
+        """The panel called ``name``."""
+        for p in self.panels:
+            if p.name == name:
+                return p
+        names = [p.name for p in self.panels]
+        raise KeyError(f"panel {name!r} not in study {self.study!r}: has {names}")
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+@contextlib.contextmanager
+def atomic_write(path: str | os.PathLike[str], mode: str = "w") -> Iterator[IO[Any]]:
+    """Open a temporary file beside ``path``; rename it onto ``path`` when the block succeeds."""
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    try:
+        with os.fdopen(fd, mode) as handle:
+            yield handle
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual permissions
+        os.replace(tmp, target)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+def write_panel_csv(panel: Panel, path: str | os.PathLike[str]) -> Path:
+    """Write ``freq_hz`` and the panel's curves as CSV; complex curves get ``_re``/``_im``."""
+    columns = [panel.freq_hz]
+    header = ["freq_hz"]
+    for key, values in panel.curves.items():
+        if np.iscomplexobj(values):
+            header += [f"{key}_re", f"{key}_im"]
+            columns += [values.real, values.imag]
+        else:
+            header.append(key)
+            columns.append(np.asarray(values, dtype=float))
+    with atomic_write(path) as handle:
+        np.savetxt(handle, np.column_stack(columns), delimiter=",", header=",".join(header),
+                   comments="", fmt="%.10g")
+    return Path(path)
+
+
+def read_panel_csv(path: str | os.PathLike[str]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Read a CSV written by :func:`write_panel_csv`: ``(freq_hz, {name: values})``."""
+    with open(path) as handle:
+        header = handle.readline().strip().split(",")
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    if header[0] != "freq_hz":
+        raise ValueError(f"{path}: first column is {header[0]!r}, expected 'freq_hz'")
+    return data[:, 0], {name: data[:, i] for i, name in enumerate(header[1:], start=1)}
+
+
+def _json_default(obj: Any) -> Any:
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, complex):
+        return {"re": obj.real, "im": obj.imag}
+    if isinstance(obj, Path):
+        return str(obj)
+    raise TypeError(f"metadata value of type {type(obj).__name__} is not JSON-serialisable")
+
+
+def write_json(data: Mapping[str, Any], path: str | os.PathLike[str]) -> Path:
+    """Write ``data`` as indented JSON, atomically."""
+    with atomic_write(path) as handle:
+        json.dump(data, handle, indent=2, default=_json_default)
+        handle.write("\n")
+    return Path(path)
+
+
+def package_versions(names: tuple[str, ...] = ("vibroacoustic", "numpy", "scipy",
+                                               "scikit-fem", "gmsh", "matplotlib")) -> dict:
+    """Installed versions of ``names`` (``None`` where absent), Python and the platform."""
+    out: dict[str, Any] = {"python": sys.version.split()[0], "platform": platform.platform()}
+    for name in names:
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = None
+    return out
+
+
+def write_study(result: StudyResult, out_dir: str | os.PathLike[str], *,
+                plots: bool = True) -> list[Path]:
+    """Write every panel (CSV, PNG) and ``metadata.json`` under ``out_dir/<study>/``.
+
+    Returns the paths written.
+    """
+    folder = Path(out_dir) / result.study
+    written = []
+    for panel in result.panels:
+        written.append(write_panel_csv(panel, folder / f"{panel.name}.csv"))
+        if plots:
+            from .plotting import plot_panel  # matplotlib only when plotting
+
+            written.append(plot_panel(panel, folder / f"{panel.name}.png"))
+    meta = {
+        "study": result.study,
+        "written_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "panels": {p.name: {"title": p.title, "ylabel": p.ylabel, "curves": list(p.curves)}
+                   for p in result.panels},
+        **result.metadata,
+        "versions": package_versions(),
+    }
+    written.append(write_json(meta, folder / "metadata.json"))
+    logger.info("wrote %d files to %s", len(written), folder)
+    return written

@@ -1,0 +1,21 @@
+"""Solvers: direct sparse factorisation (later: frequency sweeps and reduced-order models)."""
+
+from .direct import (
+    BACKENDS,
+    Factorization,
+    MumpsFactorization,
+    SuperLUFactorization,
+    available_backends,
+    default_backend,
+    factorize,
+)
+
+__all__ = [
+    "BACKENDS",
+    "Factorization",
+    "MumpsFactorization",
+    "SuperLUFactorization",
+    "available_backends",
+    "default_backend",
+    "factorize",
+]

@@ -1,0 +1,248 @@
+"""Direct sparse LU: factorise once, solve many right-hand sides.
+
+Two back-ends:
+
+``"mumps"``
+    MUMPS through ``python-mumps`` (the default when it imports). Measured on the
+    project's 2-core machines it factorises a 50 k-DOF complex P2 Helmholtz system in
+    about 7 s where tuned SuperLU needs about 100 s (``shared/SOLVERS.md``).
+``"superlu"``
+    SciPy's SuperLU with the options that make it usable on 3-D problems:
+    ``permc_spec="MMD_AT_PLUS_A"``, ``diag_pivot_thresh=0.01`` and
+    ``SymmetricMode=True`` (the default options did not finish a 50 k-DOF 3-D system in
+    two minutes). The automatic fallback.
+
+:func:`factorize` returns a :class:`Factorization` whose :attr:`~Factorization.metadata`
+(back-end, options, size, timings, versions) goes into every result file.
+"""
+
+from __future__ import annotations
+
+import importlib
+import logging
+import time
+from abc import ABC, abstractmethod
+from typing import Any
+
+import numpy as np
+import scipy
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from numpy.typing import ArrayLike
+
+__all__ = [
+    "BACKENDS",
+    "Factorization",
+    "MumpsFactorization",
+    "SuperLUFactorization",
+    "available_backends",
+    "default_backend",
+    "factorize",
+]
+
+logger = logging.getLogger(__name__)
+
+#: Back-end names in order of preference.
+BACKENDS = ("mumps", "superlu")
+
+#: SuperLU options that make 3-D systems tractable (see module docstring).
+SUPERLU_OPTIONS: dict[str, Any] = {
+    "permc_spec": "MMD_AT_PLUS_A",
+    "diag_pivot_thresh": 0.01,
+    "options": {"SymmetricMode": True},
+}
+
+#: MUMPS options: scotch was the fastest ordering available here; 1 % threshold pivoting.
+MUMPS_OPTIONS: dict[str, Any] = {"ordering": "scotch", "pivot_tol": 0.01}
+
+
+def _import_mumps() -> Any:
+    try:
+        return importlib.import_module("mumps")
+    except ImportError as err:
+        raise ImportError(
+            "the 'mumps' solver back-end needs python-mumps: run scripts/setup.sh, or "
+            "apt-get install libmumps-seq-dev libopenblas0-pthread pkg-config and then "
+            "pip install 'vibroacoustic[mumps]'"
+        ) from err
+
+
+def available_backends() -> tuple[str, ...]:
+    """Names of the back-ends that can run here, in order of preference."""
+    names = []
+    for name in BACKENDS:
+        if name == "mumps":
+            try:
+                _import_mumps()
+            except ImportError:
+                continue
+        names.append(name)
+    return tuple(names)
+
+
+def default_backend() -> str:
+    """The back-end ``factorize(..., backend="auto")`` picks: MUMPS if present, else SuperLU."""
+    return available_backends()[0]
+
+
+def _as_square_matrix(matrix: Any) -> sp.csc_matrix:
+    if not (sp.issparse(matrix) or isinstance(matrix, np.ndarray)):
+        raise ValueError(
+            f"matrix of type {type(matrix).__name__} is not allowed: must be a SciPy sparse "
+            "matrix or a NumPy array"
+        )
+    a = sp.csc_matrix(matrix)
+    if a.ndim != 2 or a.shape[0] != a.shape[1] or a.shape[0] == 0:
+        raise ValueError(f"matrix.shape={a.shape} is not allowed: must be square and non-empty")
+    if a.dtype.kind not in "fc":
+        a = a.astype(float)
+    if not np.all(np.isfinite(a.data)):
+        raise ValueError("matrix has NaN or infinite entries: not allowed")
+    return a
+
+
+class Factorization(ABC):
+    """An LU factorisation of a square sparse matrix ``A``; :meth:`solve` gives ``A^{-1} b``.
+
+    Attributes
+    ----------
+    backend : str
+        ``"mumps"`` or ``"superlu"``.
+    options : dict
+        The options the back-end ran with.
+    shape : tuple of int
+    dtype : numpy.dtype
+        Real or complex, as the matrix.
+    factor_time_s : float
+        Wall time of the factorisation, s.
+    """
+
+    backend: str
+
+    def __init__(self, matrix: sp.csc_matrix, options: dict[str, Any]) -> None:
+        self.shape = matrix.shape
+        self.nnz = int(matrix.nnz)
+        self.dtype = matrix.dtype
+        self.options = dict(options)
+        self.n_solves = 0
+        self.solve_time_s = 0.0
+        start = time.perf_counter()
+        self._factor(matrix)
+        self.factor_time_s = time.perf_counter() - start
+        logger.info(
+            "%s factorised n=%d nnz=%d in %.2f s", self.backend, self.shape[0], self.nnz,
+            self.factor_time_s,
+        )
+
+    @abstractmethod
+    def _factor(self, matrix: sp.csc_matrix) -> None: ...
+
+    @abstractmethod
+    def _solve(self, rhs: np.ndarray) -> np.ndarray: ...
+
+    def solve(self, rhs: ArrayLike) -> np.ndarray:
+        """Solve ``A x = b`` for one right-hand side ``(n,)`` or several ``(n, k)``."""
+        b = np.asarray(rhs)
+        if b.ndim not in (1, 2) or b.shape[0] != self.shape[0]:
+            raise ValueError(
+                f"rhs.shape={b.shape} is not allowed: must be ({self.shape[0]},) or "
+                f"({self.shape[0]}, k)"
+            )
+        dtype = np.result_type(self.dtype, b.dtype, np.float64)
+        start = time.perf_counter()
+        x = self._solve(b.astype(dtype, copy=False))
+        self.solve_time_s += time.perf_counter() - start
+        self.n_solves += 1 if b.ndim == 1 else b.shape[1]
+        return x
+
+    @property
+    def metadata(self) -> dict[str, Any]:
+        """Back-end, options, size and timings, for result files."""
+        return {
+            "backend": self.backend,
+            "options": self.options,
+            "n": int(self.shape[0]),
+            "nnz": self.nnz,
+            "dtype": str(self.dtype),
+            "factor_time_s": round(self.factor_time_s, 6),
+            "n_solves": self.n_solves,
+            "solve_time_s": round(self.solve_time_s, 6),
+            "versions": self._versions(),
+        }
+
+    def _versions(self) -> dict[str, str]:
+        return {"scipy": scipy.__version__}
+
+
+class SuperLUFactorization(Factorization):
+    """SciPy SuperLU with :data:`SUPERLU_OPTIONS` (overridable per call)."""
+
+    backend = "superlu"
+
+    def _factor(self, matrix: sp.csc_matrix) -> None:
+        opts = dict(self.options)
+        self._lu = spla.splu(matrix, **opts)
+
+    def _solve(self, rhs: np.ndarray) -> np.ndarray:
+        if np.iscomplexobj(rhs) and self.dtype.kind == "f":
+            return self._lu.solve(rhs.real) + 1j * self._lu.solve(np.ascontiguousarray(rhs.imag))
+        return self._lu.solve(rhs)
+
+
+class MumpsFactorization(Factorization):
+    """MUMPS (sequential) through python-mumps with :data:`MUMPS_OPTIONS`."""
+
+    backend = "mumps"
+
+    def _factor(self, matrix: sp.csc_matrix) -> None:
+        mumps = _import_mumps()
+        # MUMPS keeps pointers into the COO arrays it was given and reads them again in the
+        # solve phase: the arrays must live as long as the factorisation (a temporary here
+        # gave wrong solutions and crashes).
+        self._coo = matrix.tocoo()
+        self._ctx = mumps.Context()
+        self._ctx.factor(self._coo, **self.options)
+
+    def _solve(self, rhs: np.ndarray) -> np.ndarray:
+        if np.iscomplexobj(rhs) and self.dtype.kind == "f":
+            both = np.stack([rhs.real, rhs.imag], axis=-1).reshape(rhs.shape[0], -1)
+            x = np.array(self._ctx.solve(both)).reshape(rhs.shape + (2,))
+            return x[..., 0] + 1j * x[..., 1]
+        return np.array(self._ctx.solve(rhs))  # a copy: never a view of MUMPS's buffers
+
+    def _versions(self) -> dict[str, str]:
+        mumps = _import_mumps()
+        return {"scipy": scipy.__version__, "python-mumps": str(mumps.__version__)}
+
+
+_CLASSES = {"mumps": MumpsFactorization, "superlu": SuperLUFactorization}
+_DEFAULT_OPTIONS = {"mumps": MUMPS_OPTIONS, "superlu": SUPERLU_OPTIONS}
+
+
+def factorize(matrix: Any, backend: str = "auto", **options: Any) -> Factorization:
+    """Factorise a square sparse matrix once, for many solves.
+
+    Parameters
+    ----------
+    matrix : scipy.sparse matrix or numpy.ndarray
+        Square, real or complex, symmetric or not.
+    backend : {"auto", "mumps", "superlu"}
+        ``"auto"`` takes MUMPS when python-mumps imports, else tuned SuperLU.
+    **options
+        Back-end options overriding the defaults (:data:`MUMPS_OPTIONS`, e.g.
+        ``ordering="amd"``; :data:`SUPERLU_OPTIONS`, e.g. ``permc_spec="COLAMD"``).
+
+    Returns
+    -------
+    Factorization
+        Call ``.solve(b)``; ``.metadata`` records what ran.
+    """
+    allowed = ("auto",) + BACKENDS
+    if backend not in allowed:
+        raise ValueError(f"backend={backend!r} is not allowed: must be one of {allowed}")
+    a = _as_square_matrix(matrix)
+    name = default_backend() if backend == "auto" else backend
+    if name == "mumps":
+        _import_mumps()  # raise the install hint before any work
+    opts = {**_DEFAULT_OPTIONS[name], **options}
+    return _CLASSES[name](a, opts)
