@@ -9,6 +9,7 @@ from .direct import (
     default_backend,
     factorize,
 )
+from .harmonic import HarmonicProblem, HarmonicSolution
 
 __all__ = [
     "BACKENDS",
@@ -18,4 +19,6 @@ __all__ = [
     "available_backends",
     "default_backend",
     "factorize",
+    "HarmonicProblem",
+    "HarmonicSolution",
 ]

@@ -1,0 +1,1 @@
+"""Reference solutions of the verification tests, each from the literature it cites."""

@@ -1,0 +1,82 @@
+"""Weak forms of linear elastodynamics, split so that materials enter as scalars.
+
+For an isotropic solid with Lamé parameters ``lambda`` and ``mu`` the stiffness form is
+
+.. math::
+
+    a(u, v) = \\lambda \\int (\\nabla\\cdot u)(\\nabla\\cdot v)\\,dV
+            + \\mu \\int 2\\,\\varepsilon(u):\\varepsilon(v)\\,dV
+            = \\lambda\\, a_\\lambda(u, v) + \\mu\\, a_\\mu(u, v),
+
+and the consistent mass form is ``m(u, v) = rho \\int u . v dV``. Assembling
+``a_lambda``, ``a_mu`` and the unit-density mass per subdomain once lets every material
+(Young's modulus, Poisson ratio, loss factor, density) change as a scalar factor, with no
+re-assembly: the rubber-hardness and loss-factor sweeps rely on it. Under
+``exp(+i omega t)`` the harmonic operator is ``K - omega^2 M`` with ``K`` complex where
+the moduli are (``E (1 + i eta)``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from skfem import BilinearForm, LinearForm
+from skfem.helpers import ddot, div, dot, sym_grad
+
+__all__ = [
+    "divergence_form",
+    "shear_form",
+    "mass_form",
+    "strain_energy_form",
+    "surface_traction",
+    "body_force",
+]
+
+
+@BilinearForm
+def divergence_form(u, v, w):
+    """``a_lambda(u, v) = int div u div v dV`` (multiplies ``lambda``)."""
+    return div(u) * div(v)
+
+
+@BilinearForm
+def shear_form(u, v, w):
+    """``a_mu(u, v) = int 2 eps(u) : eps(v) dV`` (multiplies ``mu``)."""
+    return 2.0 * ddot(sym_grad(u), sym_grad(v))
+
+
+@BilinearForm
+def mass_form(u, v, w):
+    """``int u . v dV`` (multiplies the density ``rho``)."""
+    return dot(u, v)
+
+
+def strain_energy_form(lam: complex, mu: complex) -> BilinearForm:
+    """``lambda a_lambda + mu a_mu`` for one homogeneous material, as a single form."""
+
+    @BilinearForm
+    def form(u, v, w):
+        return lam * div(u) * div(v) + 2.0 * mu * ddot(sym_grad(u), sym_grad(v))
+
+    return form
+
+
+def surface_traction(traction: np.ndarray) -> LinearForm:
+    """``int t . v dS`` for a constant traction vector ``t`` (Pa), on a facet basis."""
+    t = np.asarray(traction, dtype=float).reshape(3)
+
+    @LinearForm
+    def form(v, w):
+        return t[0] * v[0] + t[1] * v[1] + t[2] * v[2]
+
+    return form
+
+
+def body_force(force_density: np.ndarray) -> LinearForm:
+    """``int b . v dV`` for a constant body force density ``b`` (N/m^3)."""
+    b = np.asarray(force_density, dtype=float).reshape(3)
+
+    @LinearForm
+    def form(v, w):
+        return b[0] * v[0] + b[1] * v[1] + b[2] * v[2]
+
+    return form

@@ -1,0 +1,176 @@
+"""Harmonic solves of an affine operator with Dirichlet (prescribed) DOFs.
+
+Partition the unknowns into free ``f`` and prescribed ``d`` DOFs. At each frequency
+
+.. math::
+
+    A_{ff}(\\omega)\\, x_f = b_f - A_{fd}(\\omega)\\, x_d,\\qquad
+    r_d = A_{df}(\\omega)\\, x_f + A_{dd}(\\omega)\\, x_d - b_d,
+
+where ``r_d`` are the reactions (forces the constraint exerts to hold ``x_d``). The four
+blocks are cut from the affine terms once; a frequency costs one weighted sum of stored
+arrays, one factorisation and one solve.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+from tqdm import tqdm
+
+from .. import _validate as check
+from ..conventions import angular_frequency
+from ..system.affine import AffineOperator
+from .direct import factorize
+
+__all__ = ["HarmonicProblem", "HarmonicSolution", "combine_prescribed"]
+
+logger = logging.getLogger(__name__)
+
+
+def combine_prescribed(*conditions: tuple[ArrayLike, ArrayLike | complex]
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """Merge ``(dofs, values)`` pairs into one set of prescribed DOFs.
+
+    A DOF named by several conditions (an edge shared by two faces) must get the same
+    value from each, to 1e-12 relative; otherwise this raises ``ValueError``.
+    """
+    dofs_list, values_list = [], []
+    for dofs, values in conditions:
+        d = np.asarray(dofs, dtype=np.int64).ravel()
+        dofs_list.append(d)
+        values_list.append(np.broadcast_to(np.asarray(values, dtype=complex), d.shape))
+    if not dofs_list:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=complex)
+    dofs = np.concatenate(dofs_list)
+    values = np.concatenate(values_list)
+    order = np.argsort(dofs, kind="stable")
+    dofs, values = dofs[order], values[order]
+    unique, first = np.unique(dofs, return_index=True)
+    chosen = values[first]
+    scale = max(float(np.abs(values).max(initial=0.0)), 1e-300)
+    spread = np.abs(values - np.repeat(chosen, np.diff(np.append(first, dofs.size))))
+    if spread.max(initial=0.0) > 1e-12 * scale:
+        bad = int(dofs[int(np.argmax(spread))])
+        raise ValueError(f"DOF {bad} is prescribed twice with different values")
+    return unique, chosen
+
+
+@dataclass(frozen=True)
+class HarmonicSolution:
+    """Complex amplitudes at one frequency: the full vector and the reactions.
+
+    Attributes
+    ----------
+    frequency_hz : float
+    x : ndarray
+        All DOFs, prescribed ones included.
+    reactions : ndarray
+        ``r_d`` at the prescribed DOFs, in the order of ``HarmonicProblem.prescribed_dofs``.
+    solver : dict
+        Metadata of the factorisation that produced it.
+    """
+
+    frequency_hz: float
+    x: np.ndarray
+    reactions: np.ndarray
+    solver: dict[str, Any]
+
+
+class HarmonicProblem:
+    """``A(omega) x = b`` with some DOFs prescribed and others excluded.
+
+    Parameters
+    ----------
+    operator : AffineOperator
+        The assembled system, ``A(omega) = sum_j f_j(omega) A_j``.
+    load : array, optional
+        Right-hand side ``b`` (frequency-independent), default zero.
+    prescribed_dofs, prescribed_values : array, optional
+        DOFs held at given complex amplitudes (zero for a fixed boundary).
+    active_dofs : array, optional
+        DOFs that are unknowns at all (default every DOF); the others are dropped, e.g.
+        DOFs of a shared numbering that no element of this physics touches.
+    """
+
+    def __init__(self, operator: AffineOperator, load: ArrayLike | None = None, *,
+                 prescribed_dofs: ArrayLike = (), prescribed_values: ArrayLike | complex = 0.0,
+                 active_dofs: ArrayLike | None = None) -> None:
+        n = operator.shape[0]
+        active = np.arange(n) if active_dofs is None else np.unique(np.asarray(active_dofs))
+        prescribed = np.asarray(prescribed_dofs, dtype=np.int64)
+        if prescribed.size and (prescribed.min() < 0 or prescribed.max() >= n):
+            raise ValueError(f"prescribed_dofs must lie in [0, {n}); got range "
+                             f"[{prescribed.min()}, {prescribed.max()}]")
+        if np.unique(prescribed).size != prescribed.size:
+            raise ValueError("prescribed_dofs has repeated entries: each DOF once")
+        values = np.broadcast_to(np.asarray(prescribed_values, dtype=complex), prescribed.shape)
+        outside = np.setdiff1d(prescribed, active)
+        if outside.size:
+            raise ValueError(f"prescribed_dofs {outside[:5].tolist()}... are not active DOFs")
+        b = np.zeros(n, dtype=complex) if load is None else np.asarray(load, dtype=complex)
+        if b.shape != (n,):
+            raise ValueError(f"load.shape={b.shape} does not match the operator's ({n},)")
+        self.operator = operator
+        self.prescribed_dofs = prescribed
+        self.prescribed_values = values.copy()
+        self.free_dofs = np.setdiff1d(active, prescribed)
+        self.load = b
+        f, d = self.free_dofs, prescribed
+        self._aff = operator.submatrix(f, f)
+        self._afd = operator.submatrix(f, d) if d.size else None
+        self._adf = operator.submatrix(d, f) if d.size else None
+        self._add = operator.submatrix(d, d) if d.size else None
+
+    def solve(self, frequency_hz: float, *, backend: str = "auto") -> HarmonicSolution:
+        """Factorise ``A_ff`` at one frequency (Hz, > 0) and solve."""
+        freq = check.positive("frequency_hz", frequency_hz)
+        return self._solve(freq, backend)
+
+    def solve_static(self, *, backend: str = "auto") -> HarmonicSolution:
+        """The static solution, ``A(0) x = b`` (reported at ``frequency_hz = 0``)."""
+        return self._solve(0.0, backend)
+
+    def _solve(self, freq: float, backend: str) -> HarmonicSolution:
+        omega = float(angular_frequency(freq))
+        f, d = self.free_dofs, self.prescribed_dofs
+        rhs = self.load[f].copy()
+        xd = self.prescribed_values
+        if d.size:
+            rhs -= self._afd(omega) @ xd
+        lu = factorize(self._aff(omega), backend=backend)
+        x = np.zeros(self.operator.shape[0], dtype=complex)
+        x[f] = lu.solve(rhs)
+        x[d] = xd
+        reactions = (self._adf(omega) @ x[f] + self._add(omega) @ xd - self.load[d]
+                     if d.size else np.zeros(0, dtype=complex))
+        return HarmonicSolution(freq, x, reactions, lu.metadata)
+
+    def sweep(self, frequencies_hz: Sequence[float],
+              output: Callable[[HarmonicSolution], Any], *, backend: str = "auto",
+              progress: bool = True) -> tuple[list[Any], dict[str, Any]]:
+        """Solve at each frequency and keep ``output(solution)`` only.
+
+        Returns the outputs and the metadata of the last factorisation (with the summed
+        factor and solve times of all of them).
+        """
+        freqs = check.positive_array("frequencies_hz", frequencies_hz)
+        outputs = []
+        totals = {"factor_time_s": 0.0, "solve_time_s": 0.0}
+        meta: dict[str, Any] = {}
+        for freq in tqdm(freqs, desc="frequencies", unit="f", disable=not progress,
+                         leave=False):
+            sol = self.solve(float(freq), backend=backend)
+            outputs.append(output(sol))
+            meta = sol.solver
+            for key in totals:
+                totals[key] += meta[key]
+        meta = {**meta, "n_frequencies": int(freqs.size),
+                "total_factor_time_s": round(totals["factor_time_s"], 4),
+                "total_solve_time_s": round(totals["solve_time_s"], 4)}
+        return outputs, meta

@@ -1,0 +1,228 @@
+"""The structure: P2 elasticity on a tetrahedral mesh, assembled once per subdomain.
+
+For each volume group ``s`` of the mesh three real matrices are assembled once,
+``K_lambda,s``, ``K_mu,s`` (:mod:`vibroacoustic.physics.elasticity`) and the unit-density
+mass ``M_s``. Materials then enter as scalars,
+
+.. math::
+
+    K = \\sum_s (1 + i\\eta_s) (\\lambda_s K_{\\lambda,s} + \\mu_s K_{\\mu,s}),\\qquad
+    M = \\sum_s \\rho_s M_s,
+
+so changing a ring's rubber (hardness, Poisson ratio, loss factor) or making a ring
+aluminium re-uses every matrix. The harmonic operator is the affine
+``A(omega) = K - omega^2 M``.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from skfem import Basis, ElementTetP2, ElementVector, FacetBasis, Functional
+from skfem.mesh import Mesh
+
+from ..materials import SolidMaterial
+from ..physics.elasticity import (
+    body_force,
+    divergence_form,
+    mass_form,
+    shear_form,
+    surface_traction,
+)
+from .affine import MINUS_OMEGA_SQUARED, ONE, AffineOperator
+
+__all__ = ["StructuralModel", "SubdomainMatrices", "WHOLE_MESH"]
+
+logger = logging.getLogger(__name__)
+
+#: Subdomain name that stands for every element of a mesh without volume groups.
+WHOLE_MESH = "all"
+
+
+@dataclass(frozen=True)
+class SubdomainMatrices:
+    """The three material-free matrices of one subdomain (global DOF numbering)."""
+
+    divergence: sp.csr_matrix
+    shear: sp.csr_matrix
+    mass: sp.csr_matrix
+
+
+def _subdomain_elements(mesh: Mesh) -> dict[str, np.ndarray]:
+    groups = {k: np.asarray(v) for k, v in (mesh.subdomains or {}).items()
+              if not k.startswith("gmsh:")}
+    if not groups:
+        return {WHOLE_MESH: np.arange(mesh.nelements)}
+    return groups
+
+
+class StructuralModel:
+    """P2 (quadratic) linear elasticity with a material per volume group.
+
+    Parameters
+    ----------
+    mesh : skfem.MeshTet or MeshTet2
+        Tetrahedral mesh; ``mesh.subdomains`` names the volume groups (a mesh without
+        them is one subdomain called ``"all"``). ``MeshTet2`` gives curved (quadratic)
+        geometry.
+    materials : mapping of str to SolidMaterial
+        A material for the subdomains to model. Subdomains left out are not part of the
+        structure (e.g. a fluid); an element in two listed subdomains is an error.
+    intorder : int, optional
+        Quadrature order; default 4 (exact for the P2 mass on affine tetrahedra).
+
+    Attributes
+    ----------
+    basis : skfem.Basis
+        Vector P2 basis on the structural elements.
+    blocks : dict of str to SubdomainMatrices
+    """
+
+    def __init__(self, mesh: Mesh, materials: Mapping[str, SolidMaterial], *,
+                 intorder: int = 4) -> None:
+        groups = _subdomain_elements(mesh)
+        if not materials:
+            raise ValueError("materials={} is not allowed: name at least one subdomain")
+        unknown = sorted(set(materials) - set(groups))
+        if unknown:
+            raise ValueError(
+                f"subdomain(s) {unknown} given in materials are not in the mesh: "
+                f"it has {sorted(groups)}"
+            )
+        for name, mat in materials.items():
+            if not isinstance(mat, SolidMaterial):
+                raise ValueError(f"materials[{name!r}]={mat!r} is not allowed: must be a "
+                                 "SolidMaterial")
+        chosen = np.concatenate([groups[name] for name in materials])
+        if np.unique(chosen).size != chosen.size:
+            raise ValueError(f"subdomains {sorted(materials)} overlap: an element would get "
+                             "two materials")
+        self.mesh = mesh
+        self.materials = dict(materials)
+        self.elements = np.sort(chosen)
+        element = ElementVector(ElementTetP2())
+        self.basis = Basis(mesh, element, intorder=intorder, elements=self.elements)
+        start = time.perf_counter()
+        self.blocks: dict[str, SubdomainMatrices] = {}
+        for name in materials:
+            sub = Basis(mesh, element, intorder=intorder, elements=groups[name])
+            self.blocks[name] = SubdomainMatrices(
+                divergence_form.assemble(sub), shear_form.assemble(sub), mass_form.assemble(sub)
+            )
+        self.assembly_time_s = time.perf_counter() - start
+        # DOFs touched by no structural element (e.g. inside a fluid) are not unknowns.
+        self.dofs = np.unique(self.basis.element_dofs)
+        logger.info("structure: %d subdomains, %d DOF, assembled in %.2f s",
+                    len(self.blocks), self.dofs.size, self.assembly_time_s)
+
+    @property
+    def n_dofs(self) -> int:
+        """Size of the global DOF numbering (including DOFs outside the structure)."""
+        return int(self.basis.N)
+
+    def _material(self, name: str, materials: Mapping[str, SolidMaterial] | None
+                  ) -> SolidMaterial:
+        if materials is not None and name in materials:
+            return materials[name]
+        return self.materials[name]
+
+    def stiffness(self, materials: Mapping[str, SolidMaterial] | None = None) -> sp.csr_matrix:
+        """``K = sum_s (1 + i eta_s)(lambda_s K_lambda,s + mu_s K_mu,s)``, N/m.
+
+        ``materials`` overrides some or all subdomains' materials, without re-assembly.
+        """
+        self._check_override(materials)
+        total = sp.csr_matrix((self.basis.N, self.basis.N), dtype=complex)
+        for name, block in self.blocks.items():
+            lam, mu = self._material(name, materials).lame_parameters
+            total = total + lam * block.divergence + mu * block.shear
+        return total.tocsr()
+
+    def mass(self, materials: Mapping[str, SolidMaterial] | None = None) -> sp.csr_matrix:
+        """Consistent mass ``M = sum_s rho_s M_s``, kg."""
+        self._check_override(materials)
+        total = sp.csr_matrix((self.basis.N, self.basis.N))
+        for name, block in self.blocks.items():
+            total = total + self._material(name, materials).density * block.mass
+        return total.tocsr()
+
+    def operator(self, materials: Mapping[str, SolidMaterial] | None = None) -> AffineOperator:
+        """``A(omega) = K - omega^2 M`` as an :class:`AffineOperator`."""
+        return AffineOperator([(ONE, self.stiffness(materials)),
+                               (MINUS_OMEGA_SQUARED, self.mass(materials))])
+
+    def _check_override(self, materials: Mapping[str, SolidMaterial] | None) -> None:
+        if materials is None:
+            return
+        unknown = sorted(set(materials) - set(self.blocks))
+        if unknown:
+            raise ValueError(f"subdomain(s) {unknown} are not part of this structure: it has "
+                             f"{sorted(self.blocks)}")
+
+    # --- boundaries and loads -------------------------------------------------------
+
+    def facets(self, boundary: str) -> np.ndarray:
+        """Facet indices of the named boundary (surface group)."""
+        groups = {k: v for k, v in (self.mesh.boundaries or {}).items()
+                  if not k.startswith("gmsh:")}
+        if boundary not in groups:
+            raise ValueError(f"boundary={boundary!r} is not in the mesh: it has {sorted(groups)}")
+        return np.asarray(groups[boundary])
+
+    def boundary_dofs(self, boundary: str, components: tuple[int, ...] = (0, 1, 2)
+                      ) -> np.ndarray:
+        """DOFs (vertex and edge) of the named boundary, for the given components 0, 1, 2."""
+        for c in components:
+            if c not in (0, 1, 2):
+                raise ValueError(f"components={components!r} is not allowed: entries 0, 1 or 2")
+        view = self.basis.get_dofs(self.facets(boundary))
+        return np.sort(np.concatenate([view.all(f"u^{c + 1}") for c in components]))
+
+    def component_of_dofs(self, dofs: np.ndarray) -> np.ndarray:
+        """Displacement component (0, 1, 2) of each DOF: P2 vector DOFs interleave x, y, z."""
+        return np.asarray(dofs) % 3
+
+    def area(self, boundary: str) -> float:
+        """Area of the named boundary, m^2."""
+        fb = FacetBasis(self.mesh, ElementTetP2(), facets=self.facets(boundary))
+        return float(Functional(lambda w: 1.0 + 0.0 * w.x[0]).assemble(fb))
+
+    def surface_load(self, boundary: str, force: np.ndarray) -> np.ndarray:
+        """Load vector of a total ``force`` (N, 3-vector) spread as uniform traction."""
+        fb = FacetBasis(self.mesh, self.basis.elem, facets=self.facets(boundary), intorder=4)
+        return surface_traction(np.asarray(force, float) / self.area(boundary)).assemble(fb)
+
+    def point_load(self, point: np.ndarray, force: np.ndarray) -> np.ndarray:
+        """Load vector of a point ``force`` (N) at ``point`` (m): ``P^T F`` with P the
+        P2 interpolation at the point (work-equivalent)."""
+        probe = self.basis.probes(np.asarray(point, float).reshape(3, 1))
+        return np.asarray(probe.T @ np.asarray(force, float).reshape(3)).ravel()
+
+    def gravity_load(self, acceleration: np.ndarray) -> np.ndarray:
+        """Body load ``rho g`` (N/m^3 per unit volume) of every structural subdomain."""
+        groups = _subdomain_elements(self.mesh)
+        total = np.zeros(self.basis.N)
+        for name in self.blocks:
+            sub = Basis(self.mesh, self.basis.elem, elements=groups[name])
+            rho = self.materials[name].density
+            total += body_force(rho * np.asarray(acceleration, float)).assemble(sub)
+        return total
+
+    def rigid_body_modes(self) -> np.ndarray:
+        """The six rigid-body displacement fields (3 translations, 3 rotations), ``(N, 6)``."""
+        x = self.basis.doflocs  # (3, N): location of each DOF
+        comp = np.arange(self.basis.N) % 3
+        modes = np.zeros((self.basis.N, 6))
+        for c in range(3):
+            modes[comp == c, c] = 1.0
+        # Rotation about axis a: u = e_a x r.
+        for a, (i, j) in enumerate(((1, 2), (2, 0), (0, 1))):
+            modes[comp == j, 3 + a] = x[i, comp == j]
+            modes[comp == i, 3 + a] = -x[j, comp == i]
+        return modes
+
