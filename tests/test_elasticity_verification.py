@@ -57,10 +57,11 @@ def test_axial_waves_in_a_bar(frequency_hz):
     assert _mean_ux(model, sol.x, "right") == pytest.approx(exact, rel=1e-4)
 
 
-def _lame_ring(mat, n_radial, inner=0.05, outer=0.08, height=0.01, delta=1e-4):
+def _lame_ring(mat, n_radial, inner=0.05, outer=0.08, height=0.01, delta=1e-4, mixed=False):
     """Quarter ring in plane strain: u_r(a) = delta, u(b) = 0. Exact: u_r = A r + B / r with
     A = delta a / (a^2 - b^2), B = -A b^2; sigma_rr(a) = 2 (lambda + mu) A - 2 mu B / a^2."""
-    model = StructuralModel(quarter_annulus(inner, outer, height, n_radial), {"all": mat})
+    model = StructuralModel(quarter_annulus(inner, outer, height, n_radial), {"all": mat},
+                            mixed=("all",) if mixed else ())
     loc = model.basis.doflocs
     radius = np.hypot(loc[0], loc[1])
     ring = model.boundary_dofs("inner")
@@ -70,8 +71,8 @@ def _lame_ring(mat, n_radial, inner=0.05, outer=0.08, height=0.01, delta=1e-4):
         (ring, radial), (model.boundary_dofs("outer"), 0.0),
         (model.boundary_dofs("bottom", (2,)), 0.0), (model.boundary_dofs("top", (2,)), 0.0),
         (model.boundary_dofs("theta0", (1,)), 0.0), (model.boundary_dofs("theta90", (0,)), 0.0))
-    sol = HarmonicProblem(model.operator(), prescribed_dofs=dofs,
-                          prescribed_values=values).solve_static()
+    sol = HarmonicProblem(model.operator(), prescribed_dofs=dofs, prescribed_values=values,
+                          active_dofs=model.dofs).solve_static()
     lam, mu = (v.real for v in mat.lame_parameters)
     a_coef = delta * inner / (inner**2 - outer**2)
     b_coef = -a_coef * outer**2
@@ -83,7 +84,8 @@ def _lame_ring(mat, n_radial, inner=0.05, outer=0.08, height=0.01, delta=1e-4):
         u = w["u"]
         return (u[0] - ur * w.x[0] / r) ** 2 + (u[1] - ur * w.x[1] / r) ** 2 + u[2] ** 2
 
-    l2 = np.sqrt(error_sq.assemble(model.basis, u=model.basis.interpolate(sol.x.real)))
+    u_h = model.basis.interpolate(sol.x.real[: model.basis.N])
+    l2 = np.sqrt(error_sq.assemble(model.basis, u=u_h))
     # Radial reaction on the inner face: consistent nodal forces dotted with e_r.
     react = sol.reactions[np.searchsorted(dofs, ring)].real
     in_plane = comp < 2
@@ -94,13 +96,15 @@ def _lame_ring(mat, n_radial, inner=0.05, outer=0.08, height=0.01, delta=1e-4):
     return (outer - inner) / n_radial, l2, force / exact_force - 1.0
 
 
-@pytest.mark.parametrize("nu", [0.3, 0.49])
-def test_lame_ring_convergence_rates(nu):
-    """Displacement L2 error falls as h^3 (P2 on curved P2 geometry) and the reaction force
-    (a functional) as h^4. Fitted slopes over h = b-a / 2, 4, 8; measured 2.97 / 3.16 (L2)
-    and 3.9-4.0 (force): +-0.3 allows the pre-asymptotic coarsest mesh."""
+@pytest.mark.parametrize("nu, mixed", [(0.3, False), (0.49, False), (0.49, True),
+                                       (0.4999, True)])
+def test_lame_ring_convergence_rates(nu, mixed):
+    """Displacement L2 error falls as h^3 (P2 on curved P2 geometry, also in the mixed
+    P2/P1 form) and the reaction force (a functional) as h^4. Fitted slopes over
+    h = (b - a) / 2, 4, 8; measured 2.97 / 3.16 (L2) and 3.9-4.0 (force) in displacement
+    form: +-0.3 allows the pre-asymptotic coarsest mesh."""
     mat = SolidMaterial("solid", 1100.0, 1e7, nu)
-    h, l2, force = np.array([_lame_ring(mat, n) for n in (2, 4, 8)]).T
+    h, l2, force = np.array([_lame_ring(mat, n, mixed=mixed) for n in (2, 4, 8)]).T
     assert np.polyfit(np.log(h), np.log(l2), 1)[0] == pytest.approx(3.0, abs=0.3)
     assert np.polyfit(np.log(h), np.log(np.abs(force)), 1)[0] == pytest.approx(4.0, abs=0.3)
     assert abs(force[-1]) < 1e-6

@@ -1,4 +1,4 @@
-"""The structure: P2 elasticity on a tetrahedral mesh, assembled once per subdomain.
+r"""The structure: P2 elasticity on a tetrahedral mesh, assembled once per subdomain.
 
 For each volume group ``s`` of the mesh three real matrices are assembled once,
 ``K_lambda,s``, ``K_mu,s`` (:mod:`vibroacoustic.physics.elasticity`) and the unit-density
@@ -6,24 +6,37 @@ mass ``M_s``. Materials then enter as scalars,
 
 .. math::
 
-    K = \\sum_s (1 + i\\eta_s) (\\lambda_s K_{\\lambda,s} + \\mu_s K_{\\mu,s}),\\qquad
-    M = \\sum_s \\rho_s M_s,
+    K = \sum_s (1 + i\eta_s) (\lambda_s K_{\lambda,s} + \mu_s K_{\mu,s}),\qquad
+    M = \sum_s \rho_s M_s,
 
 so changing a ring's rubber (hardness, Poisson ratio, loss factor) or making a ring
 aluminium re-uses every matrix. The harmonic operator is the affine
 ``A(omega) = K - omega^2 M``.
+
+Subdomains listed in ``mixed`` use the locking-free Taylor-Hood P2/P1 form of
+:mod:`vibroacoustic.physics.elasticity` instead: a P1 field ``p = lambda div u`` on their
+vertices joins the unknowns after all displacement DOFs, and
+
+.. math::
+
+    K = \begin{bmatrix} K_{uu} & B^T \\ B & -\sum_s M_{p,s} / \lambda_s^* \end{bmatrix},
+    \qquad
+    M = \begin{bmatrix} M_{uu} & 0 \\ 0 & 0 \end{bmatrix},
+
+with ``K_uu`` holding only ``mu_s^* K_mu,s`` for those subdomains (``*``: times
+``1 + i eta``).
 """
 
 from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-from skfem import Basis, ElementTetP2, ElementVector, FacetBasis, Functional
+from skfem import Basis, ElementTetP1, ElementTetP2, ElementVector, FacetBasis, Functional
 from skfem.mesh import Mesh
 
 from ..materials import SolidMaterial
@@ -31,6 +44,8 @@ from ..physics.elasticity import (
     body_force,
     divergence_form,
     mass_form,
+    pressure_divergence_form,
+    pressure_mass_form,
     shear_form,
     surface_traction,
 )
@@ -46,11 +61,17 @@ WHOLE_MESH = "all"
 
 @dataclass(frozen=True)
 class SubdomainMatrices:
-    """The three material-free matrices of one subdomain (global DOF numbering)."""
+    """The material-free matrices of one subdomain (global DOF numbering).
 
-    divergence: sp.csr_matrix
+    ``divergence`` is ``None`` for a mixed subdomain, which has ``coupling`` ``B``
+    (pressure x displacement) and ``pressure_mass`` instead.
+    """
+
+    divergence: sp.csr_matrix | None
     shear: sp.csr_matrix
     mass: sp.csr_matrix
+    coupling: sp.csr_matrix | None = None
+    pressure_mass: sp.csr_matrix | None = None
 
 
 def _subdomain_elements(mesh: Mesh) -> dict[str, np.ndarray]:
@@ -73,6 +94,8 @@ class StructuralModel:
     materials : mapping of str to SolidMaterial
         A material for the subdomains to model. Subdomains left out are not part of the
         structure (e.g. a fluid); an element in two listed subdomains is an error.
+    mixed : sequence of str, optional
+        Subdomains to model in the mixed P2/P1 form (nearly incompressible rubber).
     intorder : int, optional
         Quadrature order; default 4 (exact for the P2 mass on affine tetrahedra).
 
@@ -80,11 +103,15 @@ class StructuralModel:
     ----------
     basis : skfem.Basis
         Vector P2 basis on the structural elements.
+    pressure_basis : skfem.Basis or None
+        P1 basis of the mixed subdomains; its DOF ``j`` is unknown ``basis.N + j``.
     blocks : dict of str to SubdomainMatrices
+    dofs : ndarray
+        The unknowns this structure touches (displacement, then pressure).
     """
 
     def __init__(self, mesh: Mesh, materials: Mapping[str, SolidMaterial], *,
-                 intorder: int = 4) -> None:
+                 mixed: Sequence[str] = (), intorder: int = 4) -> None:
         groups = _subdomain_elements(mesh)
         if not materials:
             raise ValueError("materials={} is not allowed: name at least one subdomain")
@@ -102,28 +129,52 @@ class StructuralModel:
         if np.unique(chosen).size != chosen.size:
             raise ValueError(f"subdomains {sorted(materials)} overlap: an element would get "
                              "two materials")
+        not_modelled = sorted(set(mixed) - set(materials))
+        if not_modelled:
+            raise ValueError(f"mixed={list(mixed)!r} names subdomain(s) {not_modelled} that "
+                             f"have no material: modelled are {sorted(materials)}")
         self.mesh = mesh
         self.materials = dict(materials)
+        self.mixed = tuple(mixed)
         self.elements = np.sort(chosen)
         element = ElementVector(ElementTetP2())
         self.basis = Basis(mesh, element, intorder=intorder, elements=self.elements)
+        self.pressure_basis = None
+        if self.mixed:
+            mixed_elements = np.sort(np.concatenate([groups[name] for name in self.mixed]))
+            self.pressure_basis = Basis(mesh, ElementTetP1(), intorder=intorder,
+                                        elements=mixed_elements)
+        n_u = self.basis.N
+        n_p = 0 if self.pressure_basis is None else self.pressure_basis.N
+        self._n_u, self._n = n_u, n_u + n_p
         start = time.perf_counter()
         self.blocks: dict[str, SubdomainMatrices] = {}
         for name in materials:
             sub = Basis(mesh, element, intorder=intorder, elements=groups[name])
-            self.blocks[name] = SubdomainMatrices(
-                divergence_form.assemble(sub), shear_form.assemble(sub), mass_form.assemble(sub)
-            )
+            if name in self.mixed:
+                psub = Basis(mesh, ElementTetP1(), intorder=intorder, elements=groups[name])
+                self.blocks[name] = SubdomainMatrices(
+                    None, shear_form.assemble(sub), mass_form.assemble(sub),
+                    pressure_divergence_form.assemble(sub, psub),
+                    pressure_mass_form.assemble(psub))
+            else:
+                self.blocks[name] = SubdomainMatrices(
+                    divergence_form.assemble(sub), shear_form.assemble(sub),
+                    mass_form.assemble(sub))
         self.assembly_time_s = time.perf_counter() - start
         # DOFs touched by no structural element (e.g. inside a fluid) are not unknowns.
-        self.dofs = np.unique(self.basis.element_dofs)
-        logger.info("structure: %d subdomains, %d DOF, assembled in %.2f s",
-                    len(self.blocks), self.dofs.size, self.assembly_time_s)
+        dofs = [np.unique(self.basis.element_dofs)]
+        if self.pressure_basis is not None:
+            dofs.append(n_u + np.unique(self.pressure_basis.element_dofs))
+        self.dofs = np.concatenate(dofs)
+        logger.info("structure: %d subdomains (%d mixed), %d DOF, assembled in %.2f s",
+                    len(self.blocks), len(self.mixed), self.dofs.size, self.assembly_time_s)
 
     @property
     def n_dofs(self) -> int:
-        """Size of the global DOF numbering (including DOFs outside the structure)."""
-        return int(self.basis.N)
+        """Size of the global numbering: displacement DOFs, then pressure DOFs (if mixed),
+        including DOFs outside the structure."""
+        return self._n
 
     def _material(self, name: str, materials: Mapping[str, SolidMaterial] | None
                   ) -> SolidMaterial:
@@ -137,19 +188,31 @@ class StructuralModel:
         ``materials`` overrides some or all subdomains' materials, without re-assembly.
         """
         self._check_override(materials)
-        total = sp.csr_matrix((self.basis.N, self.basis.N), dtype=complex)
+        n_u, n = self._n_u, self._n
+        kuu = sp.csr_matrix((n_u, n_u), dtype=complex)
+        coupling = sp.csr_matrix((n - n_u, n_u))
+        kpp = sp.csr_matrix((n - n_u, n - n_u), dtype=complex)
         for name, block in self.blocks.items():
             lam, mu = self._material(name, materials).lame_parameters
-            total = total + lam * block.divergence + mu * block.shear
-        return total.tocsr()
+            kuu = kuu + mu * block.shear
+            if block.divergence is not None:
+                kuu = kuu + lam * block.divergence
+            else:
+                coupling = coupling + block.coupling
+                kpp = kpp - block.pressure_mass / lam
+        if n == n_u:
+            return kuu.tocsr()
+        return sp.bmat([[kuu, coupling.T], [coupling, kpp]], format="csr")
 
     def mass(self, materials: Mapping[str, SolidMaterial] | None = None) -> sp.csr_matrix:
         """Consistent mass ``M = sum_s rho_s M_s``, kg."""
         self._check_override(materials)
-        total = sp.csr_matrix((self.basis.N, self.basis.N))
+        total = sp.csr_matrix((self._n_u, self._n_u))
         for name, block in self.blocks.items():
             total = total + self._material(name, materials).density * block.mass
-        return total.tocsr()
+        if self._n == self._n_u:
+            return total.tocsr()
+        return sp.block_diag([total, sp.csr_matrix((self._n - self._n_u,) * 2)], format="csr")
 
     def operator(self, materials: Mapping[str, SolidMaterial] | None = None) -> AffineOperator:
         """``A(omega) = K - omega^2 M`` as an :class:`AffineOperator`."""
@@ -195,34 +258,43 @@ class StructuralModel:
     def surface_load(self, boundary: str, force: np.ndarray) -> np.ndarray:
         """Load vector of a total ``force`` (N, 3-vector) spread as uniform traction."""
         fb = FacetBasis(self.mesh, self.basis.elem, facets=self.facets(boundary), intorder=4)
-        return surface_traction(np.asarray(force, float) / self.area(boundary)).assemble(fb)
+        load = surface_traction(np.asarray(force, float) / self.area(boundary)).assemble(fb)
+        return self._pad(load)
 
     def point_load(self, point: np.ndarray, force: np.ndarray) -> np.ndarray:
         """Load vector of a point ``force`` (N) at ``point`` (m): ``P^T F`` with P the
         P2 interpolation at the point (work-equivalent)."""
         probe = self.basis.probes(np.asarray(point, float).reshape(3, 1))
-        return np.asarray(probe.T @ np.asarray(force, float).reshape(3)).ravel()
+        return self._pad(np.asarray(probe.T @ np.asarray(force, float).reshape(3)).ravel())
+
+    def _pad(self, displacement_vector: np.ndarray) -> np.ndarray:
+        """Extend a displacement-space vector with zeros for the pressure unknowns."""
+        out = np.zeros(self._n, dtype=displacement_vector.dtype)
+        out[:self._n_u] = displacement_vector
+        return out
 
     def gravity_load(self, acceleration: np.ndarray) -> np.ndarray:
-        """Body load ``rho g`` (N/m^3 per unit volume) of every structural subdomain."""
+        """Load vector of the body force ``rho g`` (``g`` in m/s^2) on every subdomain."""
         groups = _subdomain_elements(self.mesh)
-        total = np.zeros(self.basis.N)
+        total = np.zeros(self._n)
         for name in self.blocks:
             sub = Basis(self.mesh, self.basis.elem, elements=groups[name])
             rho = self.materials[name].density
-            total += body_force(rho * np.asarray(acceleration, float)).assemble(sub)
+            total[:self._n_u] += body_force(rho * np.asarray(acceleration, float)).assemble(sub)
         return total
 
     def rigid_body_modes(self) -> np.ndarray:
-        """The six rigid-body displacement fields (3 translations, 3 rotations), ``(N, 6)``."""
+        """The six rigid-body fields (3 translations, 3 rotations), ``(n_dofs, 6)``; zero
+        pressure in mixed subdomains."""
         x = self.basis.doflocs  # (3, N): location of each DOF
         comp = np.arange(self.basis.N) % 3
-        modes = np.zeros((self.basis.N, 6))
+        modes = np.zeros((self._n, 6))
+        u = modes[: self.basis.N]  # a view: the displacement rows
         for c in range(3):
-            modes[comp == c, c] = 1.0
+            u[comp == c, c] = 1.0
         # Rotation about axis a: u = e_a x r.
         for a, (i, j) in enumerate(((1, 2), (2, 0), (0, 1))):
-            modes[comp == j, 3 + a] = x[i, comp == j]
-            modes[comp == i, 3 + a] = -x[j, comp == i]
+            u[comp == j, 3 + a] = x[i, comp == j]
+            u[comp == i, 3 + a] = -x[j, comp == i]
         return modes
 
