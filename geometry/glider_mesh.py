@@ -1,0 +1,355 @@
+"""Mesh the glider, in vacuo or in a fluid with a PML, with every group named.
+
+The structure's volumes, and the fluid and PML when asked for, are fragmented together
+(OCC ``fragment``), so every interface is conforming: both sides share the nodes. The
+physical groups are those of :mod:`geometry.names`; :func:`build_glider_mesh` checks
+that every volume entity is in exactly one volume group before it writes the file.
+
+Element sizes come from :mod:`geometry.sizing`: one constant size per structural part
+(rings sized for rubber, the softest material of any configuration, so that one mesh
+serves all three isolation configurations), a fluid size graded linearly from the wet
+surface's size to ``c / (f_max n_f)`` with a growth of about 30 % per element, and a
+PML size that puts ``pml_layers`` elements across the layer.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import gmsh
+
+from vibroacoustic.materials import ALUMINIUM, RUBBER, SolidMaterial
+
+from . import names
+from ._gmsh import (
+    GmshError,
+    add_physical,
+    bounding_box,
+    gmsh_session,
+    set_mesh_options,
+    straighten_inverted_tetrahedra,
+    write_msh,
+)
+from .fluid import FluidDomain, add_fluid_domain
+from .glider import GliderGeometry, add_glider_volumes
+from .sizing import MeshSizing, fluid_element_size, sizing_preset, structural_element_size
+
+__all__ = ["MeshReport", "build_glider_mesh", "glider_element_sizes", "GROWTH"]
+
+logger = logging.getLogger(__name__)
+
+#: Element growth rate away from the wet surface in the fluid (size gain per unit distance).
+GROWTH = 0.3
+
+
+@dataclass(frozen=True)
+class MeshReport:
+    """What a mesh build produced.
+
+    Attributes
+    ----------
+    path : pathlib.Path
+        The ``.msh`` file.
+    elements : dict
+        Number of tetrahedra per volume group.
+    nodes : int
+        Number of mesh nodes (vertices, plus edge nodes for a quadratic mesh).
+    vertices : int
+        Number of mesh vertices.
+    seconds : float
+        Wall time of the build, s.
+    sizes : dict
+        Target element size per volume group, m.
+    sphere : tuple or None
+        ``(centre, radius)`` of the fluid/PML interface, m.
+    """
+
+    path: Path
+    elements: dict[str, int]
+    nodes: int
+    vertices: int
+    seconds: float
+    sizes: dict[str, float]
+    sphere: tuple[tuple[float, float, float], float] | None = None
+    extra: dict[str, object] = field(default_factory=dict)
+
+    @property
+    def total_elements(self) -> int:
+        """Total number of tetrahedra."""
+        return sum(self.elements.values())
+
+
+def glider_element_sizes(
+    glider: GliderGeometry,
+    sizing: MeshSizing,
+    *,
+    fluid: FluidDomain | None = None,
+    structure: SolidMaterial = ALUMINIUM,
+    rubber: SolidMaterial = RUBBER,
+) -> dict[str, float]:
+    """Target element size of every volume group, m.
+
+    Each part is sized from its thinnest wall: the power module from its diameter, the
+    battery from its sleeve, the frame from the hull wall, the wing from its thickness and
+    each ring (in rubber) from its radial thickness. Curved thin walls are further limited
+    to ``sqrt(2 r t)``, the size whose chord sagitta is a quarter of the wall, when the
+    mesh is curved (``element_order=2``): larger curved elements fold over a thin wall.
+    """
+    g = glider
+    walls = {
+        names.POWER_MODULE: (structure, 2.0 * g.power_module_radius),
+        names.BATTERY: (structure, g.battery_sleeve_thickness),
+        names.FRAME: (structure, g.hull_thickness),
+        names.WING: (structure, g.wing_thickness),
+        names.RING1: (rubber, g.ring1_thickness),
+        names.RING2: (rubber, g.ring2_thickness),
+    }
+    sizes = {k: structural_element_size(m, t, sizing) for k, (m, t) in walls.items()}
+    # A curved wall of radius r and thickness t meshed with elements of size h has a chord
+    # sagitta h^2 / (8 r); keep it below t / 4 so that one element across the wall still
+    # follows it (h <= sqrt(2 r t)).
+    curved = {
+        names.FRAME: (g.hull_inner_radius, g.hull_thickness),
+        names.BATTERY: (g.battery_bore_radius, g.battery_sleeve_thickness),
+        names.RING1: (g.power_module_radius, g.ring1_thickness),
+        names.RING2: (g.battery_radius, g.ring2_thickness),
+    }
+    if sizing.element_order == 2:  # straight-sided elements cannot fold over a thin wall
+        for k, (r, t) in curved.items():
+            sizes[k] = min(sizes[k], math.sqrt(2.0 * r * t))
+    if fluid is not None:
+        hf = fluid_element_size(fluid.material, sizing)
+        sizes[names.FLUID] = hf
+        sizes[names.PML] = min(hf, max(fluid.pml_thickness / sizing.pml_layers, sizing.min_size))
+    return sizes
+
+
+def _fragment(groups: Mapping[str, list[int]]) -> dict[str, list[int]]:
+    """Fragment all volumes; return the new tags per name; refuse overlapping parts."""
+    order = [(name, t) for name, tags in groups.items() for t in tags]
+    out, out_map = gmsh.model.occ.fragment([(3, t) for _, t in order], [])
+    result: dict[str, list[int]] = {name: [] for name in groups}
+    owner: dict[int, str] = {}
+    for (name, _), pieces in zip(order, out_map):
+        vols = [t for d, t in pieces if d == 3]
+        if len(vols) != 1:
+            raise ValueError(
+                f"parts overlap: {name!r} was split into {len(vols)} pieces by the others"
+            )
+        if vols[0] in owner and owner[vols[0]] != name:
+            raise ValueError(f"parts overlap: {name!r} and {owner[vols[0]]!r} share a volume")
+        owner[vols[0]] = name
+        result[name].append(vols[0])
+    if len([d for d, _ in out if d == 3]) != len(order):
+        raise ValueError(
+            f"parts overlap: fragmenting {len(order)} volumes gave "
+            f"{len([d for d, _ in out if d == 3])}"
+        )
+    return result
+
+
+def _classify_surfaces(
+    glider: GliderGeometry, vols: Mapping[str, list[int]], with_fluid: bool
+) -> dict[str, list[int]]:
+    name_of = {t: name for name, tags in vols.items() for t in tags}
+    adjacent: dict[int, set[str]] = {}
+    for _, s in gmsh.model.getEntities(2):
+        up, _ = gmsh.model.getAdjacencies(2, s)
+        adjacent[s] = {name_of[v] for v in up if v in name_of}
+    pairs = {
+        names.RING1_INNER: {names.POWER_MODULE, names.RING1},
+        names.RING1_OUTER: {names.RING1, names.BATTERY},
+        names.RING2_INNER: {names.BATTERY, names.RING2},
+        names.RING2_OUTER: {names.RING2, names.FRAME},
+        names.FRAME_WING: {names.FRAME, names.WING},
+        names.FLUID_PML_INTERFACE: {names.FLUID, names.PML},
+    }
+    out: dict[str, list[int]] = {k: [s for s, a in adjacent.items() if a == v] for k, v in pairs.items()}
+    g = glider
+    tol = 1e-6 + 1e-5 * g.hull_radius  # OCC pads bounding boxes by ~1e-7 m
+    x0, x1 = g.hull_extent
+    w0 = g.wing_centre - 0.5 * g.wing_chord
+    structure = set(names.STRUCTURE_VOLUMES)
+    wet, drive, front, pml_outer = [], [], [], []
+    for s, a in adjacent.items():
+        bx0, by0, bz0, bx1, by1, bz1 = bounding_box(2, s)
+        flat_x = bx1 - bx0 < tol
+        reach = max(abs(by0), abs(by1), abs(bz0), abs(bz1))
+        # the outer shape of the structure: wing faces, hull faces at radius R, outer caps
+        outer = a & {names.WING} or (
+            names.FRAME in a
+            and (
+                (flat_x and (abs(bx0 - x0) < tol or abs(bx0 - x1) < tol))
+                or (not flat_x and abs(reach - g.hull_radius) < tol)
+            )
+        )
+        structural_sides = a & structure
+        if with_fluid:
+            is_wet = bool(structural_sides) and names.FLUID in a
+            if is_wet != bool(outer and len(structural_sides) == 1):
+                raise GmshError(f"surface {s} (adjacent to {sorted(a)}) breaks the wet-surface "
+                                f"classification: is the fluid conformal with the hull?")
+        else:
+            is_wet = bool(outer) and len(a) == 1
+        if is_wet:
+            wet.append(s)
+            if a & {names.WING} and flat_x and abs(bx0 - w0) < tol:
+                front.append(s)
+        if a == {names.POWER_MODULE} and flat_x and abs(bx0) < tol:
+            drive.append(s)
+        if a == {names.PML}:
+            pml_outer.append(s)
+    out[names.WET_SURFACE] = wet
+    out[names.WING_FRONT] = front
+    out[names.DRIVE] = drive
+    out[names.PML_OUTER] = pml_outer
+    if not with_fluid:
+        for k in names.FLUID_SURFACES:
+            out.pop(k)
+    empty = [k for k, v in out.items() if not v]
+    if empty:
+        raise GmshError(f"surface groups {empty} came out empty")
+    return out
+
+
+def _check_volume_tagging() -> None:
+    for _, v in gmsh.model.getEntities(3):
+        groups = gmsh.model.getPhysicalGroupsForEntity(3, v)
+        if len(groups) != 1:
+            raise GmshError(f"volume entity {v} is in {len(groups)} physical groups, expected 1")
+
+
+def _size_fields(
+    vols: Mapping[str, list[int]], surfaces: Mapping[str, list[int]], sizes: Mapping[str, float]
+) -> None:
+    field = gmsh.model.mesh.field
+    ids = []
+    for name, tags in vols.items():
+        if name == names.FLUID:
+            continue
+        f = field.add("Constant")
+        field.setNumbers(f, "VolumesList", tags)
+        field.setNumber(f, "VIn", sizes[name])
+        field.setNumber(f, "VOut", 1e22)
+        field.setNumber(f, "IncludeBoundary", 1)
+        ids.append(f)
+    if names.FLUID in vols:
+        h_wet = min(sizes[names.FRAME], sizes[names.WING])
+        h_f = sizes[names.FLUID]
+        dist = field.add("Distance")
+        field.setNumbers(dist, "SurfacesList", surfaces[names.WET_SURFACE])
+        field.setNumber(dist, "Sampling", 20)
+        thr = field.add("Threshold")
+        field.setNumber(thr, "InField", dist)
+        field.setNumber(thr, "SizeMin", h_wet)
+        field.setNumber(thr, "SizeMax", h_f)
+        field.setNumber(thr, "DistMin", 0.0)
+        field.setNumber(thr, "DistMax", max(h_f - h_wet, 0.0) / GROWTH + 1e-9)
+        res = field.add("Restrict")
+        field.setNumber(res, "InField", thr)
+        field.setNumbers(res, "VolumesList", vols[names.FLUID])
+        field.setNumber(res, "IncludeBoundary", 1)
+        ids.append(res)
+    fmin = field.add("Min")
+    field.setNumbers(fmin, "FieldsList", ids)
+    field.setAsBackgroundMesh(fmin)
+
+
+def build_glider_mesh(
+    path: str | os.PathLike[str],
+    glider: GliderGeometry | None = None,
+    *,
+    fluid: FluidDomain | None = None,
+    sizing: str | MeshSizing = "coarse",
+    threads: int = 2,
+) -> MeshReport:
+    """Build, mesh and write the glider (in vacuo if ``fluid`` is None).
+
+    Parameters
+    ----------
+    path : path-like
+        Output ``.msh`` (MSH 4.1, written atomically).
+    glider : GliderGeometry, optional
+        Dimensions (default :class:`GliderGeometry()`).
+    fluid : FluidDomain, optional
+        Add a spherical fluid domain and PML around the glider.
+    sizing : str or MeshSizing, optional
+        A preset name (``coarse``, ``reference``, ``fine``) or explicit sizing.
+    threads : int, optional
+        gmsh threads.
+
+    Returns
+    -------
+    MeshReport
+        File, element counts per group, node count, timing and target sizes.
+    """
+    glider = GliderGeometry() if glider is None else glider
+    sizing = sizing_preset(sizing)
+    sizes = glider_element_sizes(glider, sizing, fluid=fluid)
+    start = time.perf_counter()
+    sphere = None
+    with gmsh_session("glider", threads=threads):
+        occ = gmsh.model.occ
+        vols = add_glider_volumes(glider)
+        if fluid is not None:
+            lower, upper = glider.bounding_box
+            x0, x1 = glider.hull_extent
+            envelope = [occ.addCylinder(x0, 0, 0, x1 - x0, 0, 0, glider.hull_radius)]
+            envelope += [t for _, t in occ.copy([(3, w) for w in vols[names.WING]])]
+            fluid_tags, pml_tags, sphere = add_fluid_domain(fluid, envelope, lower, upper)
+            vols[names.FLUID] = fluid_tags
+            vols[names.PML] = pml_tags
+        vols = _fragment(vols)
+        occ.synchronize()
+        surfaces = _classify_surfaces(glider, vols, fluid is not None)
+        for name, tags in vols.items():
+            add_physical(3, tags, name)
+        for name, tags in surfaces.items():
+            add_physical(2, tags, name)
+        _check_volume_tagging()
+        set_mesh_options(
+            size_min=sizing.min_size,
+            size_max=max(sizes.values()),
+            order=sizing.element_order,
+            curvature_elements=sizing.curvature_elements,
+        )
+        gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
+        _size_fields(vols, surfaces, sizes)
+        gmsh.model.mesh.generate(3)
+        straightened = 0
+        if sizing.element_order == 2:
+            gmsh.model.mesh.setOrder(2)
+            straightened = straighten_inverted_tetrahedra()
+        elements = {}
+        for name, tags in vols.items():
+            n = 0
+            for t in tags:
+                _, etags, _ = gmsh.model.mesh.getElements(3, t)
+                n += sum(len(e) for e in etags)
+            elements[name] = n
+        node_tags, _, _ = gmsh.model.mesh.getNodes()
+        nodes = len(node_tags)
+        out = write_msh(path)
+    seconds = time.perf_counter() - start
+    vertices = nodes if sizing.element_order == 1 else _count_vertices(out)
+    report = MeshReport(out, elements, nodes, vertices, seconds, sizes, sphere,
+                        {"straightened": straightened})
+    logger.info(
+        "glider mesh %s: %d tetrahedra, %d nodes, %.1f s (%s)",
+        out, report.total_elements, nodes, seconds, elements,
+    )
+    return report
+
+
+def _count_vertices(path: Path) -> int:
+    import meshio
+    import numpy as np
+
+    m = meshio.read(path)
+    return int(np.unique(m.cells_dict["tetra10"][:, :4]).size)

@@ -1,0 +1,279 @@
+"""Glider bodies from a user's closed surface (STL, OBJ, PLY) through trimesh.
+
+:func:`load_hull` reads the file, scales it to metres and refuses, with a message that
+says what is wrong, a surface that is not closed (watertight), has inconsistent or
+inward-facing normals, intersects itself, or has an implausible size for its stated
+units. :func:`hull_properties` gives volume, mass, centre of gravity and inertia of the
+solid body (uniform density); :func:`build_hull_mesh` fills it with tetrahedra (groups
+``hull`` and ``wet_surface`` of :mod:`geometry.names`).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import gmsh
+import numpy as np
+import trimesh
+from scipy.spatial import cKDTree
+
+from vibroacoustic import _validate as check
+from vibroacoustic.materials import ALUMINIUM, SolidMaterial
+
+from . import names
+from ._gmsh import GmshError, add_physical, gmsh_session, write_msh
+
+__all__ = [
+    "HullError",
+    "HullProperties",
+    "UNITS",
+    "load_hull",
+    "check_hull",
+    "self_intersections",
+    "hull_properties",
+    "build_hull_mesh",
+]
+
+logger = logging.getLogger(__name__)
+
+#: Length units a surface file may be in, and their size in metres.
+UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254, "ft": 0.3048}
+
+#: Plausible largest extent of a glider hull, m. Outside it the units are probably wrong.
+PLAUSIBLE_EXTENT = (0.05, 50.0)
+
+
+class HullError(ValueError):
+    """A hull surface that cannot bound a solid body (or has implausible units)."""
+
+
+@dataclass(frozen=True)
+class HullProperties:
+    """Mass properties of a solid hull body of uniform density.
+
+    Attributes
+    ----------
+    volume : float
+        m^3.
+    area : float
+        Surface area, m^2.
+    mass : float
+        kg.
+    centre_of_gravity : tuple of float
+        m.
+    inertia : tuple of tuple of float
+        Inertia tensor about the centre of gravity, kg m^2.
+    extents : tuple of float
+        Bounding-box size, m.
+    """
+
+    volume: float
+    area: float
+    mass: float
+    centre_of_gravity: tuple[float, float, float]
+    inertia: tuple[tuple[float, float, float], ...]
+    extents: tuple[float, float, float]
+
+
+def self_intersections(mesh: trimesh.Trimesh, max_pairs: int = 5_000_000) -> int:
+    """Number of pairs of non-adjacent triangles that cross each other.
+
+    Candidate pairs come from a k-d tree on the triangle centroids; each pair is tested
+    edge-against-triangle (Moller-Trumbore) both ways. Triangles sharing a vertex are
+    skipped (they meet by construction).
+    """
+    tri = np.asarray(mesh.triangles)
+    faces = np.asarray(mesh.faces)
+    if len(faces) < 2:
+        return 0
+    centroids = tri.mean(axis=1)
+    reach = np.linalg.norm(tri - centroids[:, None, :], axis=2).max()
+    pairs = cKDTree(centroids).query_pairs(2.0 * reach, output_type="ndarray")
+    if len(pairs) > max_pairs:
+        logger.warning("self-intersection check skipped: %d candidate pairs", len(pairs))
+        return 0
+    if len(pairs) == 0:
+        return 0
+    fa, fb = faces[pairs[:, 0]], faces[pairs[:, 1]]
+    shared = (fa[:, :, None] == fb[:, None, :]).any(axis=(1, 2))
+    pairs = pairs[~shared]
+    a, b = tri[pairs[:, 0]], tri[pairs[:, 1]]
+    scale = float(np.ptp(mesh.vertices, axis=0).max())
+    hit = _edges_cross(a, b, scale) | _edges_cross(b, a, scale)
+    return int(hit.sum())
+
+
+def _edges_cross(a: np.ndarray, b: np.ndarray, scale: float) -> np.ndarray:
+    """For each pair, does an edge of triangle ``a`` pass through the inside of ``b``?"""
+    eps = 1e-9
+    v0, e1, e2 = b[:, 0], b[:, 1] - b[:, 0], b[:, 2] - b[:, 0]
+    out = np.zeros(len(a), dtype=bool)
+    for i, j in ((0, 1), (1, 2), (2, 0)):
+        p, d = a[:, i], a[:, j] - a[:, i]
+        h = np.cross(d, e2)
+        det = np.einsum("ij,ij->i", e1, h)
+        ok = np.abs(det) > eps * scale**3
+        inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+        s = p - v0
+        u = inv * np.einsum("ij,ij->i", s, h)
+        q = np.cross(s, e1)
+        v = inv * np.einsum("ij,ij->i", d, q)
+        t = inv * np.einsum("ij,ij->i", e2, q)
+        out |= ok & (u > eps) & (v > eps) & (u + v < 1 - eps) & (t > eps) & (t < 1 - eps)
+    return out
+
+
+def check_hull(mesh: trimesh.Trimesh, *, source: str = "surface") -> None:
+    """Raise :class:`HullError` unless ``mesh`` bounds a solid body.
+
+    Checks, in order: non-empty, watertight, consistent winding, outward normals
+    (positive enclosed volume), no self-intersection, plausible size.
+    """
+    if len(mesh.faces) == 0:
+        raise HullError(f"{source}: has no triangles")
+    if not mesh.is_watertight:
+        edges = trimesh.grouping.group_rows(mesh.edges_sorted, require_count=1)
+        raise HullError(
+            f"{source}: is not watertight ({len(edges)} edges belong to only one triangle); "
+            f"close the holes before using it as a hull"
+        )
+    if not mesh.is_winding_consistent:
+        raise HullError(f"{source}: triangle windings are inconsistent (normals flip)")
+    if mesh.volume <= 0:
+        raise HullError(
+            f"{source}: normals point inward (enclosed volume {mesh.volume:.4g} m^3 <= 0); "
+            f"pass fix_orientation=True or invert the surface"
+        )
+    n = self_intersections(mesh)
+    if n:
+        raise HullError(f"{source}: intersects itself ({n} pairs of crossing triangles)")
+    extent = float(np.ptp(mesh.vertices, axis=0).max())
+    lo, hi = PLAUSIBLE_EXTENT
+    if not lo <= extent <= hi:
+        raise HullError(
+            f"{source}: largest extent {extent:.4g} m is outside the plausible range "
+            f"{lo}..{hi} m for a glider hull; are the units right (units=...)?"
+        )
+
+
+def load_hull(
+    path: str | os.PathLike[str],
+    *,
+    units: str = "m",
+    fix_orientation: bool = False,
+) -> trimesh.Trimesh:
+    """Read a closed hull surface, scale it to metres and check it.
+
+    Parameters
+    ----------
+    path : path-like
+        STL, OBJ or PLY file (anything trimesh reads as one triangle mesh).
+    units : {"m", "cm", "mm", "in", "ft"}, optional
+        Length unit of the file's coordinates.
+    fix_orientation : bool, optional
+        Flip a consistently wound surface whose normals point inward instead of refusing.
+
+    Returns
+    -------
+    trimesh.Trimesh
+        The surface in metres.
+
+    Raises
+    ------
+    HullError
+        See :func:`check_hull`; also for unreadable files or several bodies.
+    """
+    if units not in UNITS:
+        raise ValueError(f"units={units!r} is not allowed: must be one of {sorted(UNITS)}")
+    path = Path(path)
+    try:
+        mesh = trimesh.load(path, force="mesh", process=True)
+    except Exception as exc:  # trimesh raises many kinds
+        raise HullError(f"{path}: cannot be read as a triangle surface: {exc}") from exc
+    if not isinstance(mesh, trimesh.Trimesh):
+        raise HullError(f"{path}: did not load as a single triangle mesh")
+    mesh = mesh.copy()
+    mesh.apply_scale(UNITS[units])
+    if fix_orientation and mesh.is_watertight and mesh.is_winding_consistent and mesh.volume < 0:
+        mesh.invert()
+    if len(mesh.split(only_watertight=False)) > 1:
+        raise HullError(f"{path}: holds several disconnected bodies; give one closed hull")
+    check_hull(mesh, source=str(path))
+    return mesh
+
+
+def hull_properties(mesh: trimesh.Trimesh, density: float | SolidMaterial = ALUMINIUM) -> HullProperties:
+    """Volume, area, mass, centre of gravity and inertia of the solid body.
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh
+        A checked hull surface in metres.
+    density : float or SolidMaterial, optional
+        Uniform density, kg/m^3 (default aluminium).
+    """
+    rho = density.density if isinstance(density, SolidMaterial) else check.positive("density", density)
+    props = mesh.mass_properties  # unit density
+    inertia = np.asarray(props["inertia"]) * rho  # about the centre of mass
+    return HullProperties(
+        volume=float(props["volume"]),
+        area=float(mesh.area),
+        mass=float(props["volume"]) * rho,
+        centre_of_gravity=tuple(float(c) for c in props["center_mass"]),  # type: ignore[arg-type]
+        inertia=tuple(tuple(float(v) for v in row) for row in inertia),
+        extents=tuple(float(e) for e in np.ptp(mesh.vertices, axis=0)),  # type: ignore[arg-type]
+    )
+
+
+def build_hull_mesh(
+    mesh: trimesh.Trimesh,
+    path: str | os.PathLike[str],
+    *,
+    mesh_size: float,
+    element_order: int = 1,
+    feature_angle: float = 40.0,
+    remesh_surface: bool = True,
+) -> Path:
+    """Fill a checked hull surface with tetrahedra and write ``path`` (MSH 4.1).
+
+    With ``remesh_surface`` (default) the surface is reparametrised by gmsh
+    (``classifySurfaces`` with the given feature angle, degrees) and remeshed at
+    ``mesh_size`` (m); otherwise the file's own triangles are kept as the boundary, so
+    the tetrahedra fill exactly the enclosed volume (interior size ``mesh_size``).
+    Groups: ``hull`` (volume) and ``wet_surface`` (its boundary).
+    """
+    mesh_size = check.positive("mesh_size", mesh_size)
+    angle = check.in_interval("feature_angle", feature_angle, 0.0, 180.0, closed_low=False)
+    if element_order not in (1, 2):
+        raise ValueError(f"element_order={element_order!r} is not allowed: must be 1 or 2")
+    check_hull(mesh)
+    start = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        stl = Path(tmp) / "hull.stl"
+        mesh.export(stl)
+        with gmsh_session("hull"):
+            gmsh.merge(str(stl))
+            if remesh_surface:
+                gmsh.model.mesh.classifySurfaces(math.radians(angle), True, True, math.pi)
+                gmsh.model.mesh.createGeometry()
+            surfaces = [t for _, t in gmsh.model.getEntities(2)]
+            loop = gmsh.model.geo.addSurfaceLoop(surfaces)
+            vol = gmsh.model.geo.addVolume([loop])
+            gmsh.model.geo.synchronize()
+            add_physical(3, [vol], names.HULL)
+            add_physical(2, surfaces, names.WET_SURFACE)
+            gmsh.option.setNumber("Mesh.MeshSizeMax", mesh_size)
+            gmsh.option.setNumber("Mesh.MeshSizeMin", 0.1 * mesh_size)
+            gmsh.option.setNumber("Mesh.ElementOrder", element_order)
+            gmsh.model.mesh.generate(3)
+            if not len(gmsh.model.mesh.getElements(3)[1]):
+                raise GmshError("gmsh produced no tetrahedra for the hull")
+            out = write_msh(path)
+    logger.info("hull mesh %s written in %.2f s", out, time.perf_counter() - start)
+    return out

@@ -1,0 +1,216 @@
+"""Element sizes from the physics: wavelengths at the highest frequency of interest.
+
+Fluid
+    ``h_f = c / (f_max n_f)`` with ``n_f`` elements per acoustic wavelength; ``n_f`` is
+    chosen for the element order (a quadratic element resolves a wave with about half the
+    elements a linear one needs for the same phase error).
+Structure
+    For each part, the shortest of the shear wavelength ``c_s / f_max`` and the bending
+    wavelength of a plate of the part's thinnest wall ``t``,
+
+    .. math:: \\lambda_b = 2\\pi \\left(\\frac{D}{\\rho t}\\right)^{1/4} \\omega^{-1/2},
+              \\qquad D = \\frac{E t^3}{12 (1 - \\nu^2)},
+
+    divided by ``n_s`` elements per wavelength. A thin part is not refined below
+    ``thin_floor * t`` (with quadratic elements one or two elements through the wall carry
+    bending), nor below ``min_size``; no element is larger than ``max_size``.
+
+Presets (:data:`PRESETS`):
+
+``coarse``
+    Regression tests: 500 Hz, 3 elements per wavelength, structural elements of at most
+    8 cm and straight-sided (linear-geometry) tetrahedra, which keeps the coupled glider
+    model (quadratic structure, linear fluid) under 30 k DOF. Straight sides are needed
+    at this size: a curved element much larger than ``sqrt(2 r t)`` folds over the 8 mm
+    hull; the price is polygonal cylinders (3-4 % less volume and mass with 12
+    segments a turn; :func:`geometry.glider.part_properties` gives the exact values).
+``reference``
+    The studies: 2 kHz (the paper's band), 5 per wavelength with quadratic elements.
+``fine``
+    Convergence checks: 2 kHz, 8 per wavelength.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, replace
+
+from vibroacoustic import _validate as check
+from vibroacoustic.materials import FluidMaterial, SolidMaterial
+
+__all__ = [
+    "MeshSizing",
+    "PRESETS",
+    "sizing_preset",
+    "bending_wavelength",
+    "structural_wavelength",
+    "structural_element_size",
+    "fluid_element_size",
+]
+
+
+@dataclass(frozen=True)
+class MeshSizing:
+    """How fine to mesh.
+
+    Parameters
+    ----------
+    f_max : float
+        Highest frequency the mesh must resolve, Hz (> 0).
+    fluid_elements_per_wavelength : float
+        ``n_f`` (> 0).
+    structure_elements_per_wavelength : float
+        ``n_s`` (> 0).
+    fluid_order : {1, 2}
+        Element order the fluid will be solved with (recorded; it does not change the
+        geometric order of the mesh).
+    min_size, max_size : float
+        Bounds on every structural element size, m (``0 < min_size <= max_size``).
+    fluid_max_size : float
+        Largest fluid (and PML) element, m (>= ``min_size``).
+    thin_floor : float
+        Fraction of a part's wall thickness below which it is not refined (> 0).
+    curvature_elements : int
+        Elements per full turn of a curved edge (>= 6).
+    pml_layers : int
+        Elements across the PML (>= 1).
+    element_order : {1, 2}
+        Geometric order of the mesh (2: curved ``tetra10``, exact cylinder volumes).
+    """
+
+    f_max: float
+    fluid_elements_per_wavelength: float
+    structure_elements_per_wavelength: float
+    fluid_order: int = 1
+    min_size: float = 0.004
+    max_size: float = 0.05
+    fluid_max_size: float = 0.5
+    thin_floor: float = 0.5
+    curvature_elements: int = 12
+    pml_layers: int = 2
+    element_order: int = 2
+
+    def __post_init__(self) -> None:
+        for name in ("f_max", "fluid_elements_per_wavelength",
+                     "structure_elements_per_wavelength", "min_size", "max_size", "fluid_max_size",
+                     "thin_floor"):
+            object.__setattr__(self, name, check.positive(name, getattr(self, name)))
+        if self.min_size > self.max_size:
+            raise ValueError(
+                f"min_size={self.min_size!r} is not allowed: must be <= max_size={self.max_size!r}"
+            )
+        if self.min_size > self.fluid_max_size:
+            raise ValueError(
+                f"fluid_max_size={self.fluid_max_size!r} is not allowed: must be >= "
+                f"min_size={self.min_size!r}"
+            )
+        for name, allowed in (("fluid_order", (1, 2)), ("element_order", (1, 2))):
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"{name}={getattr(self, name)!r} is not allowed: must be 1 or 2")
+        if not isinstance(self.curvature_elements, int) or self.curvature_elements < 6:
+            raise ValueError(
+                f"curvature_elements={self.curvature_elements!r} is not allowed: must be an "
+                f"integer >= 6"
+            )
+        if not isinstance(self.pml_layers, int) or self.pml_layers < 1:
+            raise ValueError(
+                f"pml_layers={self.pml_layers!r} is not allowed: must be an integer >= 1"
+            )
+
+    def as_dict(self) -> dict[str, float]:
+        """The parameters as a plain dict (for caching and metadata)."""
+        return asdict(self)
+
+    def with_(self, **changes: float) -> MeshSizing:
+        """A copy with some fields changed (validated again)."""
+        return replace(self, **changes)
+
+
+#: Named presets; see the module docstring for the reasoning.
+PRESETS: dict[str, MeshSizing] = {
+    "coarse": MeshSizing(
+        f_max=500.0,
+        fluid_elements_per_wavelength=3.0,
+        structure_elements_per_wavelength=3.0,
+        fluid_order=1,
+        min_size=0.006,
+        max_size=0.08,
+        fluid_max_size=0.5,
+        curvature_elements=12,
+        pml_layers=1,
+        element_order=1,
+    ),
+    "reference": MeshSizing(
+        f_max=2000.0,
+        fluid_elements_per_wavelength=5.0,
+        structure_elements_per_wavelength=5.0,
+        fluid_order=2,
+        min_size=0.004,
+        max_size=0.03,
+        fluid_max_size=0.15,
+        curvature_elements=16,
+        pml_layers=3,
+    ),
+    "fine": MeshSizing(
+        f_max=2000.0,
+        fluid_elements_per_wavelength=8.0,
+        structure_elements_per_wavelength=8.0,
+        fluid_order=2,
+        min_size=0.003,
+        max_size=0.02,
+        fluid_max_size=0.1,
+        curvature_elements=24,
+        pml_layers=4,
+    ),
+}
+
+
+def sizing_preset(name: str | MeshSizing) -> MeshSizing:
+    """Return the preset called ``name`` (or ``name`` itself if it is a :class:`MeshSizing`)."""
+    if isinstance(name, MeshSizing):
+        return name
+    if name not in PRESETS:
+        raise ValueError(f"sizing={name!r} is not allowed: must be one of {sorted(PRESETS)}")
+    return PRESETS[name]
+
+
+def bending_wavelength(material: SolidMaterial, thickness: float, frequency: float) -> float:
+    """Bending (flexural) wavelength of a thin plate, m.
+
+    Parameters
+    ----------
+    material : SolidMaterial
+        Plate material.
+    thickness : float
+        Plate thickness ``t``, m.
+    frequency : float
+        Frequency, Hz.
+    """
+    t = check.positive("thickness", thickness)
+    f = check.positive("frequency", frequency)
+    nu = material.poisson_ratio
+    d = material.youngs_modulus * t**3 / (12.0 * (1.0 - nu * nu))
+    omega = 2.0 * math.pi * f
+    return 2.0 * math.pi * (d / (material.density * t)) ** 0.25 / math.sqrt(omega)
+
+
+def structural_wavelength(material: SolidMaterial, thickness: float, frequency: float) -> float:
+    """Shortest of the shear and plate-bending wavelengths of a part, m."""
+    shear = material.shear_wave_speed / check.positive("frequency", frequency)
+    return min(shear, bending_wavelength(material, thickness, frequency))
+
+
+def structural_element_size(
+    material: SolidMaterial, thickness: float, sizing: MeshSizing
+) -> float:
+    """Element size for a part of wall ``thickness`` made of ``material``, m."""
+    lam = structural_wavelength(material, thickness, sizing.f_max)
+    h = lam / sizing.structure_elements_per_wavelength
+    h = max(h, sizing.thin_floor * thickness, sizing.min_size)
+    return min(h, sizing.max_size)
+
+
+def fluid_element_size(fluid: FluidMaterial, sizing: MeshSizing) -> float:
+    """Element size in the fluid, ``c / (f_max n_f)`` within the bounds, m."""
+    h = fluid.sound_speed / (sizing.f_max * sizing.fluid_elements_per_wavelength)
+    return min(max(h, sizing.min_size), sizing.fluid_max_size)

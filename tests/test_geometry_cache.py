@@ -1,0 +1,50 @@
+"""The on-disk mesh cache: hits, misses, keys, atomic files."""
+
+from __future__ import annotations
+
+import json
+
+import gmsh
+
+from geometry.cache import cached_mesh, cached_ring_mesh, mesh_cache_key
+from geometry.rings import RingGeometry
+
+RING = RingGeometry(0.05, 0.01, 0.02)
+
+
+def test_second_call_is_a_hit(tmp_path):
+    """The same parameters return the same file without rebuilding (its mtime is kept)."""
+    a = cached_ring_mesh(RING, mesh_size=0.01, element_order=1, cache_dir=tmp_path)
+    mtime = a.stat().st_mtime_ns
+    b = cached_ring_mesh(RING, mesh_size=0.01, element_order=1, cache_dir=tmp_path)
+    assert a == b and b.stat().st_mtime_ns == mtime
+    meta = json.loads(a.with_suffix(".json").read_text())
+    assert meta["gmsh"] == gmsh.__version__
+
+
+def test_changed_parameter_is_a_miss(tmp_path):
+    """Any parameter change, however small, gives another entry."""
+    a = cached_ring_mesh(RING, mesh_size=0.01, element_order=1, cache_dir=tmp_path)
+    b = cached_ring_mesh(RingGeometry(0.05, 0.0100001, 0.02), mesh_size=0.01,
+                         element_order=1, cache_dir=tmp_path)
+    assert a != b and a.exists() and b.exists()
+
+
+def test_key_depends_on_gmsh_version(monkeypatch):
+    """The key changes with the gmsh version (a new gmsh may mesh differently)."""
+    k1 = mesh_cache_key("ring", {"x": 1.0})
+    monkeypatch.setattr(gmsh, "__version__", "0.0.0")
+    assert mesh_cache_key("ring", {"x": 1.0}) != k1
+
+
+def test_failed_build_leaves_no_entry(tmp_path):
+    """A build that raises leaves neither a .msh nor a .json behind."""
+
+    def broken(path):
+        raise RuntimeError("boom")
+
+    try:
+        cached_mesh("broken", {"a": 1}, broken, tmp_path)
+    except RuntimeError:
+        pass
+    assert list(tmp_path.iterdir()) == []

@@ -1,0 +1,114 @@
+"""Hull surfaces from files: checks with clear errors, mass properties, STL round trip."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import trimesh
+
+from geometry import names
+from geometry.hull import HullError, build_hull_mesh, hull_properties, load_hull
+from vibroacoustic.materials import ALUMINIUM
+from vibroacoustic.mesh import load_mesh, subdomain_volumes
+
+R, L, N = 0.11, 0.8, 64
+
+
+def prism_volume() -> float:
+    """Exact volume of the 64-sided prism trimesh builds for a cylinder."""
+    return 0.5 * N * R * R * math.sin(2 * math.pi / N) * L
+
+
+@pytest.fixture()
+def stl_mm(tmp_path):
+    m = trimesh.creation.cylinder(radius=R, height=L, sections=N)
+    m.apply_scale(1000.0)
+    path = tmp_path / "hull_mm.stl"
+    m.export(path)
+    return path
+
+
+def test_properties_of_a_cylinder_in_mm(stl_mm):
+    """A file in mm read with units='mm': volume equals the prism's to 1e-6 (STL stores
+    single-precision coordinates, ~1e-7 relative each), and
+    the 64-gon is within 0.5 % of the true cylinder pi R^2 L; mass = rho V; the centre
+    of gravity is the origin; I_zz (axis) = m R^2 / 2 within 0.5 % (polygon)."""
+    hull = load_hull(stl_mm, units="mm")
+    p = hull_properties(hull, ALUMINIUM)
+    assert p.volume == pytest.approx(prism_volume(), rel=1e-6)
+    assert p.volume == pytest.approx(math.pi * R * R * L, rel=5e-3)
+    assert p.mass == pytest.approx(ALUMINIUM.density * p.volume, rel=1e-12)
+    assert p.centre_of_gravity == pytest.approx((0, 0, 0), abs=1e-9)
+    assert p.inertia[2][2] == pytest.approx(0.5 * p.mass * R * R, rel=5e-3)
+
+
+def test_wrong_units_are_caught(stl_mm):
+    """The same file read as metres is 800 m long: refused, pointing at the units."""
+    with pytest.raises(HullError, match="units"):
+        load_hull(stl_mm, units="m")
+
+
+def test_open_surface_is_refused(tmp_path):
+    """A cylinder with one triangle removed is not watertight: HullError says so."""
+    m = trimesh.creation.cylinder(radius=R, height=L, sections=N)
+    m.update_faces(np.arange(len(m.faces)) != 0)
+    path = tmp_path / "open.stl"
+    m.export(path)
+    with pytest.raises(HullError, match="not watertight"):
+        load_hull(path)
+
+
+def test_inward_normals(tmp_path):
+    """An inverted surface is refused unless fix_orientation=True, which flips it."""
+    m = trimesh.creation.box((0.6, 0.2, 0.2))
+    m.invert()
+    path = tmp_path / "inverted.ply"
+    m.export(path)
+    with pytest.raises(HullError, match="inward"):
+        load_hull(path)
+    assert load_hull(path, fix_orientation=True).volume == pytest.approx(0.6 * 0.2 * 0.2)
+
+
+def test_self_intersecting_surface_is_refused(tmp_path):
+    """Two interpenetrating closed boxes in one file form one mesh: refused as
+    self-intersecting (checked directly; the file loader refuses it earlier as two bodies)."""
+    from geometry.hull import check_hull
+
+    a = trimesh.creation.box((0.5, 0.2, 0.2))
+    b = a.copy()
+    b.apply_translation((0.2, 0.05, 0.05))
+    both = trimesh.util.concatenate([a, b])
+    with pytest.raises(HullError, match="intersects itself"):
+        check_hull(both)
+    path = tmp_path / "two.stl"
+    both.export(path)
+    with pytest.raises(HullError):
+        load_hull(path)
+
+
+def test_stl_round_trip_to_tetrahedra(stl_mm, tmp_path):
+    """STL (mm) -> checked surface -> gmsh tetrahedra (boundary triangles kept) ->
+    scikit-fem: the tetrahedral volume equals the surface's enclosed volume to 1e-6 and
+    the groups hull / wet_surface arrive."""
+    hull = load_hull(stl_mm, units="mm")
+    path = build_hull_mesh(hull, tmp_path / "hull.msh", mesh_size=0.08, remesh_surface=False)
+    mesh = load_mesh(path)
+    assert set(mesh.subdomains) == {names.HULL}
+    assert len(mesh.boundaries[names.WET_SURFACE]) == len(hull.faces)
+    assert subdomain_volumes(mesh)[names.HULL] == pytest.approx(hull.volume, rel=1e-6)
+
+
+def test_unreadable_file(tmp_path):
+    """A file that is not a surface gives HullError, not a trimesh or gmsh crash."""
+    path = tmp_path / "junk.stl"
+    path.write_bytes(b"not an stl at all")
+    with pytest.raises(HullError):
+        load_hull(path)
+
+
+def test_bad_units():
+    """Unknown units name the parameter."""
+    with pytest.raises(ValueError, match="units"):
+        load_hull("x.stl", units="furlong")

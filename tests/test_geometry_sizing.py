@@ -1,0 +1,83 @@
+"""Element sizes from wavelengths, presets and bad values."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from geometry.sizing import (
+    PRESETS,
+    MeshSizing,
+    bending_wavelength,
+    fluid_element_size,
+    sizing_preset,
+    structural_element_size,
+)
+from vibroacoustic.materials import ALUMINIUM, RUBBER, WATER
+
+
+def test_bending_wavelength_closed_form():
+    """Aluminium plate, t = 10 mm, 2 kHz: lambda_b = 2 pi (D / rho t)^(1/4) / sqrt(omega)
+    with D = E t^3 / (12 (1 - nu^2)); recomputed by hand to 1e-12 relative."""
+    t, f = 0.01, 2000.0
+    d = 7.2e10 * t**3 / (12 * (1 - 0.09))
+    expected = 2 * math.pi * (d / (2780.0 * t)) ** 0.25 / math.sqrt(2 * math.pi * f)
+    assert bending_wavelength(ALUMINIUM, t, f) == pytest.approx(expected, rel=1e-12)
+    assert 0.2 < expected < 0.25  # about 22 cm
+
+
+def test_bending_wavelength_scales_as_inverse_root_frequency():
+    """lambda_b ~ f^(-1/2): quadrupling f halves it (exact)."""
+    a = bending_wavelength(ALUMINIUM, 0.008, 500.0)
+    b = bending_wavelength(ALUMINIUM, 0.008, 2000.0)
+    assert a / b == pytest.approx(2.0, rel=1e-12)
+
+
+def test_fluid_size_is_wavelength_over_n():
+    """Water at 2 kHz, 5 per wavelength: 1500 / 2000 / 5 = 0.15 m (exact, within bounds)."""
+    s = MeshSizing(2000.0, 5.0, 5.0, fluid_max_size=1.0)
+    assert fluid_element_size(WATER, s) == pytest.approx(0.15)
+
+
+def test_rubber_is_finer_than_aluminium_and_floor_holds():
+    """Rubber shear waves (~55 m/s) need smaller elements than aluminium; the thin-wall
+    floor (thin_floor * t) and min_size bound the size from below."""
+    s = PRESETS["reference"]
+    assert structural_element_size(RUBBER, 0.008, s) < structural_element_size(ALUMINIUM, 0.008, s)
+    tiny = MeshSizing(2e5, 5.0, 5.0, min_size=0.001, thin_floor=0.5)
+    assert structural_element_size(RUBBER, 0.008, tiny) == pytest.approx(0.004)
+
+
+def test_presets_ordered():
+    """coarse >= reference >= fine in max size; f_max of the reference is the paper's
+    2 kHz band edge."""
+    c, r, f = (PRESETS[k] for k in ("coarse", "reference", "fine"))
+    assert c.max_size >= r.max_size >= f.max_size
+    assert r.f_max == 2000.0
+    assert sizing_preset("coarse") is c and sizing_preset(r) is r
+
+
+@pytest.mark.parametrize(
+    "kwargs,name",
+    [
+        (dict(f_max=0.0), "f_max"),
+        (dict(fluid_elements_per_wavelength=0.0), "fluid_elements_per_wavelength"),
+        (dict(structure_elements_per_wavelength=-3.0), "structure_elements_per_wavelength"),
+        (dict(min_size=0.1, max_size=0.05), "min_size"),
+        (dict(element_order=3), "element_order"),
+        (dict(curvature_elements=2), "curvature_elements"),
+    ],
+)
+def test_bad_sizing(kwargs, name):
+    """Elements per wavelength <= 0 and other bad values: ValueError naming them."""
+    base = dict(f_max=1000.0, fluid_elements_per_wavelength=4.0, structure_elements_per_wavelength=4.0)
+    base.update(kwargs)
+    with pytest.raises(ValueError, match=name):
+        MeshSizing(**base)
+
+
+def test_unknown_preset():
+    """An unknown preset name is refused with the allowed names."""
+    with pytest.raises(ValueError, match="coarse"):
+        sizing_preset("medium")

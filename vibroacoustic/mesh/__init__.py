@@ -1,0 +1,24 @@
+"""Meshes for the finite-element layers: gmsh files into scikit-fem, by group name.
+
+Submodules
+----------
+loader
+    :func:`load_mesh` reads a ``.msh`` written by :mod:`geometry` into a
+    :class:`skfem.MeshTet1`/:class:`skfem.MeshTet2` with named subdomains and boundaries.
+measures
+    Volumes of subdomains and areas of boundaries by quadrature on the loaded mesh.
+"""
+
+from .loader import MeshTagError, load_mesh, mesh_from_meshio, orient_facets
+from .measures import boundary_areas, interface_is_conforming, node_count, subdomain_volumes
+
+__all__ = [
+    "MeshTagError",
+    "load_mesh",
+    "mesh_from_meshio",
+    "orient_facets",
+    "subdomain_volumes",
+    "boundary_areas",
+    "interface_is_conforming",
+    "node_count",
+]
