@@ -23,11 +23,14 @@ STUDIES: dict[str, str] = {
     "fig08": "lumped model: two stage, isolator stiffnesses k1 and k2 varied (Fig. 8)",
     "fig09": "lumped model: single stage, structure stiffnesses kA, kB, kC varied (Fig. 9)",
     "fig10": "lumped model: two stage, structure stiffnesses kA, kB, kC varied (Fig. 10)",
+    "fig12": "O-ring (first stage) dynamic stiffness vs hardness, thickness, width (Fig. 12)",
+    "fig13": "C-ring (second stage) dynamic stiffness vs hardness, thickness, width (Fig. 13)",
 }
 
 #: Names that run several studies.
 GROUPS: dict[str, tuple[str, ...]] = {
     "lumped": ("fig06", "fig07", "fig08", "fig09", "fig10"),
+    "rings": ("fig12", "fig13"),
 }
 
 #: The study the README's first command runs.

@@ -66,13 +66,17 @@ def test_bad_panel(kwargs, match):
         Panel(**args)
 
 
-def test_every_registered_study_runs_and_names_its_curves():
-    """Each study module matches the registry and returns panels whose curve names carry
-    their parameter values, as the CSV headers must."""
+def test_every_registered_study_matches_the_registry():
     for name in studies.STUDIES:
         module = studies.load(name)
         assert module.NAME == name and module.DESCRIPTION == studies.STUDIES[name]
-        result = module.run()
+
+
+def test_lumped_studies_run_and_name_their_curves():
+    """Each lumped study returns panels whose curve names carry their parameter values, as
+    the CSV headers must."""
+    for name in studies.GROUPS["lumped"]:
+        result = studies.load(name).run()
         assert result.study == name and result.panels
         assert result.metadata["natural_frequencies_hz"]
     fig06 = studies.load("fig06").run()
@@ -81,6 +85,30 @@ def test_every_registered_study_runs_and_names_its_curves():
     fig08 = studies.load("fig08").run()
     assert "two_stage_elastic_k1=5e6" in fig08.panel("fig08a").curves
     assert "two_stage_elastic_k2=2e7" in fig08.panel("fig08b").curves
+
+
+@pytest.mark.parametrize("name, directions", [("fig12", ("radial", "axial")),
+                                              ("fig13", ("radial", "radial_gap", "axial"))])
+def test_ring_studies_name_panels_and_curves(name, directions, tmp_path, monkeypatch):
+    """A ring study reduced to one value per panel and two frequencies on the coarse mesh:
+    panels <fig><a|b|c>_<direction>, columns HS=.., h=.., b=.."""
+    import dataclasses
+
+    monkeypatch.setenv("VIBROACOUSTIC_MESH_CACHE", str(tmp_path))
+    module = studies.load(name)
+    case = dataclasses.replace(module.CASE, hardness_values=(60.0,),
+                               thickness_values=(module.CASE.base.thickness,),
+                               width_values=(module.CASE.base.width,))
+    result = module.run(mesh="coarse", freq_hz=[10.0, 500.0], case=case)
+    assert [p.name for p in result.panels] == [f"{name}{p}_{d}" for p in "abc"
+                                               for d in directions]
+    assert list(result.panel(f"{name}a_radial").curves) == ["HS=60"]
+    assert list(result.panel(f"{name}b_axial").curves) == [
+        f"h={module.CASE.base.thickness:g}"]
+    # The base ring is computed once and serves all three panels.
+    np.testing.assert_array_equal(result.panel(f"{name}a_radial").curves["HS=60"],
+                                  result.panel(f"{name}c_radial").curves[
+                                      f"b={module.CASE.base.width:g}"])
 
 
 def test_cli_study_writes_csv_png_metadata(tmp_path):
@@ -110,3 +138,17 @@ def test_console_entry_point_help():
     out = subprocess.run([sys.executable, "-m", "vibroacoustic", "--help"], capture_output=True,
                          text=True, check=True)
     assert "study" in out.stdout and "usage: vibroacoustic" in out.stdout
+
+
+def test_cli_mesh_option_only_for_finite_element_studies(capsys):
+    assert main(["study", "fig06", "--mesh", "coarse"]) == 2
+    assert "fig06 takes no --mesh" in capsys.readouterr().err
+
+
+def test_cli_mesh_command_writes_msh_and_png(tmp_path, monkeypatch):
+    """`vibroacoustic mesh ring1` builds (through the cache) and renders the O-ring."""
+    monkeypatch.setenv("VIBROACOUSTIC_MESH_CACHE", str(tmp_path / "cache"))
+    assert main(["-q", "mesh", "ring1", "--out", str(tmp_path / "out")]) == 0
+    png = tmp_path / "out" / "ring1_coarse.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (tmp_path / "out" / "ring1_coarse.msh").stat().st_size > 1000

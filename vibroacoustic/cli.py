@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import inspect
 import logging
 import sys
 import time
@@ -38,6 +39,20 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument("--out", type=Path, default=Path("results"), metavar="DIR",
                        help="output folder (default: ./results)")
     study.add_argument("--no-plots", action="store_true", help="write CSV and metadata only")
+    study.add_argument("--mesh", choices=("coarse", "reference", "fine"), default=None,
+                       help="mesh preset of finite-element studies (default: the study's)")
+
+    mesh = sub.add_parser("mesh", help="build a glider or ring mesh and render it to PNG",
+                          description="Build (or take from the cache) a mesh of the default "
+                          "glider or of one of its rings, write the .msh and a PNG picture.")
+    mesh.add_argument("part", choices=("glider", "ring1", "ring2"),
+                      help="what to mesh: the glider section, or its O-ring / C-ring")
+    mesh.add_argument("--preset", choices=("coarse", "reference", "fine"), default="coarse",
+                      help="mesh preset (default: coarse)")
+    mesh.add_argument("--medium", choices=("vacuum", "water", "air"), default="vacuum",
+                      help="glider only: add a fluid sphere and PML of this medium")
+    mesh.add_argument("--out", type=Path, default=Path("results") / "mesh", metavar="DIR",
+                      help="output folder (default: ./results/mesh)")
     return parser
 
 
@@ -75,11 +90,47 @@ def _run_studies(args: argparse.Namespace) -> int:
     with logging_redirect_tqdm():
         for name in tqdm(names, desc="studies", unit="study", disable=len(names) < 2):
             start = time.perf_counter()
-            result = studies.load(name).run()
+            module = studies.load(name)
+            options = {}
+            if args.mesh is not None:
+                if "mesh" not in inspect.signature(module.run).parameters:
+                    print(f"vibroacoustic study: {name} takes no --mesh (it has no mesh)",
+                          file=sys.stderr)
+                    return 2
+                options["mesh"] = args.mesh
+            result = module.run(**options)
             result.metadata["wall_time_s"] = round(time.perf_counter() - start, 3)
             paths = write_study(result, args.out, plots=not args.no_plots)
             logger.info("%s: %d files in %s (%.2f s)", name, len(paths), args.out / name,
                         result.metadata["wall_time_s"])
+    return 0
+
+
+def _build_mesh(args: argparse.Namespace) -> int:
+    import shutil
+
+    from geometry import FluidDomain, GliderGeometry, cached_glider_mesh, cached_ring_mesh
+    from geometry.render import render_mesh_png
+
+    from .materials import AIR, WATER
+
+    glider = GliderGeometry()
+    if args.part == "glider":
+        fluid = None
+        if args.medium != "vacuum":
+            fluid = FluidDomain(material=WATER if args.medium == "water" else AIR)
+        path = cached_glider_mesh(glider, fluid=fluid, sizing=args.preset)
+        stem = f"glider_{args.preset}_{args.medium}"
+    else:
+        ring = glider.ring1 if args.part == "ring1" else glider.ring2
+        fraction = {"coarse": 1.0, "reference": 0.5, "fine": 1.0 / 3.0}[args.preset]
+        path = cached_ring_mesh(ring, mesh_size=fraction * min(ring.thickness, ring.width))
+        stem = f"{args.part}_{args.preset}"
+    args.out.mkdir(parents=True, exist_ok=True)
+    msh = shutil.copyfile(path, args.out / f"{stem}.msh")
+    png = render_mesh_png(msh, args.out / f"{stem}.png")
+    logger.info("wrote %s and %s", msh, png)
+    print(png)
     return 0
 
 
@@ -90,6 +141,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     _configure_logging(args.verbose, args.quiet)
     if args.command == "study":
         return _run_studies(args)
+    if args.command == "mesh":
+        return _build_mesh(args)
     parser.print_help()
     return 0
 
