@@ -57,7 +57,7 @@ def _model(ring: RingGeometry, hardness: float, mesh: str) -> RingStiffnessModel
     return RingStiffnessModel(load_mesh(path), rubber_from_shore(hardness).linearised())
 
 
-def run_ring_case(case: RingCase, *, mesh: str = "reference",
+def run_ring_case(case: RingCase, *, mesh: str = "coarse",
                   freq_hz: Sequence[float] = FREQ_HZ, progress: bool = True) -> StudyResult:
     """Compute all panels of ``case``; one assembly per ring geometry."""
     if mesh not in MESH_FRACTIONS:

@@ -27,7 +27,7 @@ CASE = RingCase(
 )
 
 
-def run(mesh: str = "reference", freq_hz: Sequence[float] = FREQ_HZ,
+def run(mesh: str = "coarse", freq_hz: Sequence[float] = FREQ_HZ,
         case: RingCase = CASE) -> StudyResult:
     """Panels ``fig12{a,b,c}_{radial,axial}``; columns ``HS=..``, ``h=..``, ``b=..``."""
     return run_ring_case(case, mesh=mesh, freq_hz=freq_hz)

@@ -29,7 +29,7 @@ CASE = RingCase(
 )
 
 
-def run(mesh: str = "reference", freq_hz: Sequence[float] = FREQ_HZ,
+def run(mesh: str = "coarse", freq_hz: Sequence[float] = FREQ_HZ,
         case: RingCase = CASE) -> StudyResult:
     """Panels ``fig13{a,b,c}_{radial,radial_gap,axial}``; columns ``HS=..``, ``h=..``,
     ``b=..``."""

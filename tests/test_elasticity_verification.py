@@ -221,3 +221,24 @@ def test_bad_structure_input():
         HarmonicProblem(model.operator()).solve(0.0)
     with pytest.raises(ValueError, match=r"DOF 0 is prescribed twice with different values"):
         combine_prescribed(([0, 1], 0.0), ([0], 1.0))
+
+
+def test_load_cases_share_one_factorisation():
+    """Prescribed values with k columns solve k load cases at once; each column equals the
+    single-case solve (same factorisation, so to round-off)."""
+    model = StructuralModel(box((0.2, 0.02, 0.02), (4, 1, 1)), {"all": ALUMINIUM})
+    left, right = model.boundary_dofs("left"), model.boundary_dofs("right")
+    dofs = np.concatenate([left, right])
+    order = np.argsort(dofs)
+    cases = np.zeros((dofs.size, 2))
+    cases[left.size:, 0] = 1e-6 * (right % 3 == 0)  # pull the end along x
+    cases[left.size:, 1] = 1e-6 * (right % 3 == 1)  # push it along y
+    both = HarmonicProblem(model.operator(), prescribed_dofs=dofs[order],
+                           prescribed_values=cases[order]).solve(500.0)
+    assert both.x.shape == (model.n_dofs, 2) and both.reactions.shape == (dofs.size, 2)
+    for j in range(2):
+        one = HarmonicProblem(model.operator(), prescribed_dofs=dofs[order],
+                              prescribed_values=cases[order, j]).solve(500.0)
+        np.testing.assert_allclose(both.x[:, j], one.x, rtol=1e-10, atol=1e-18)
+        np.testing.assert_allclose(both.reactions[:, j], one.reactions, rtol=1e-8,
+                                   atol=1e-8 * np.abs(one.reactions).max())

@@ -40,7 +40,7 @@ from tqdm import tqdm
 
 from . import _validate as check
 from .materials import SolidMaterial
-from .solve.harmonic import HarmonicProblem, combine_prescribed
+from .solve.harmonic import HarmonicProblem
 from .system.structure import StructuralModel
 
 __all__ = ["DIRECTIONS", "RingStiffnessModel", "RingStiffnessResult"]
@@ -102,16 +102,20 @@ class RingStiffnessModel:
         self.n_free_dofs = int(self.structure.dofs.size - self.inner_dofs.size
                                - self.outer_dofs.size)
 
-    def _problem(self, material: SolidMaterial, direction: str, amplitude: float
+    def _problem(self, material: SolidMaterial, directions: Sequence[str], amplitude: float
                  ) -> HarmonicProblem:
-        if direction not in DIRECTIONS:
-            raise ValueError(f"direction={direction!r} is not allowed: must be one of "
-                             f"{sorted(DIRECTIONS)}")
-        d = np.asarray(DIRECTIONS[direction])
-        values = amplitude * d[self.inner_dofs % 3]
-        dofs, vals = combine_prescribed((self.inner_dofs, values), (self.outer_dofs, 0.0))
+        """One problem, one load case (column) per direction: they share A_ff(omega)."""
+        for direction in directions:
+            if direction not in DIRECTIONS:
+                raise ValueError(f"direction={direction!r} is not allowed: must be one of "
+                                 f"{sorted(DIRECTIONS)}")
+        drive = np.array([DIRECTIONS[d] for d in directions]).T  # (3, n_directions)
+        dofs = np.concatenate([self.inner_dofs, self.outer_dofs])
+        values = np.zeros((dofs.size, len(directions)), dtype=complex)
+        values[: self.inner_dofs.size] = amplitude * drive[self.inner_dofs % 3]
+        order = np.argsort(dofs)
         return HarmonicProblem(self.structure.operator({self.volume: material}),
-                               prescribed_dofs=dofs, prescribed_values=vals,
+                               prescribed_dofs=dofs[order], prescribed_values=values[order],
                                active_dofs=self.structure.dofs)
 
     def dynamic_stiffness(self, frequencies_hz: ArrayLike,
@@ -136,19 +140,17 @@ class RingStiffnessModel:
         amp = check.positive("amplitude", amplitude)
         mat = self.material if material is None else material
         start = time.perf_counter()
-        out: dict[str, np.ndarray] = {}
-        solver: dict[str, Any] = {}
-        for direction in directions:
-            problem = self._problem(mat, direction, amp)
-            d = np.asarray(DIRECTIONS[direction])
-            inner_rows = np.searchsorted(problem.prescribed_dofs, self.inner_dofs)
-            weights = d[self.inner_dofs % 3]
+        problem = self._problem(mat, directions, amp)
+        inner_rows = np.searchsorted(problem.prescribed_dofs, self.inner_dofs)
+        weights = np.array([DIRECTIONS[d] for d in directions]).T[self.inner_dofs % 3]
 
-            def force(sol, rows=inner_rows, w=weights):
-                return complex(w @ sol.reactions[rows])
+        def forces(sol):
+            # Reaction on the inner surface along each drive direction: (n_directions,)
+            return np.einsum("ij,ij->j", weights, sol.reactions[inner_rows])
 
-            forces, solver = problem.sweep(freqs, force, backend=backend, progress=progress)
-            out[direction] = np.asarray(forces) / amp
+        values, solver = problem.sweep(freqs, forces, backend=backend, progress=progress)
+        kd = np.asarray(values) / amp  # (n_freq, n_directions)
+        out = {d: kd[:, j] for j, d in enumerate(directions)}
         meta = {
             "material": {"name": mat.name, "density": mat.density,
                          "youngs_modulus": mat.youngs_modulus,

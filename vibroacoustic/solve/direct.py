@@ -129,7 +129,7 @@ class Factorization(ABC):
         start = time.perf_counter()
         self._factor(matrix)
         self.factor_time_s = time.perf_counter() - start
-        logger.info(
+        logger.debug(
             "%s factorised n=%d nnz=%d in %.2f s", self.backend, self.shape[0], self.nnz,
             self.factor_time_s,
         )

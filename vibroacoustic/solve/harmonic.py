@@ -92,7 +92,9 @@ class HarmonicProblem:
     load : array, optional
         Right-hand side ``b`` (frequency-independent), default zero.
     prescribed_dofs, prescribed_values : array, optional
-        DOFs held at given complex amplitudes (zero for a fixed boundary).
+        DOFs held at given complex amplitudes (zero for a fixed boundary). Values of shape
+        ``(n_prescribed, k)`` define ``k`` load cases that share each factorisation; the
+        solution and reactions then have ``k`` columns.
     active_dofs : array, optional
         DOFs that are unknowns at all (default every DOF); the others are dropped, e.g.
         DOFs of a shared numbering that no element of this physics touches.
@@ -109,7 +111,13 @@ class HarmonicProblem:
                              f"[{prescribed.min()}, {prescribed.max()}]")
         if np.unique(prescribed).size != prescribed.size:
             raise ValueError("prescribed_dofs has repeated entries: each DOF once")
-        values = np.broadcast_to(np.asarray(prescribed_values, dtype=complex), prescribed.shape)
+        values = np.asarray(prescribed_values, dtype=complex)
+        if values.ndim == 2:
+            if values.shape[0] != prescribed.size:
+                raise ValueError(f"prescribed_values.shape={values.shape} does not match "
+                                 f"{prescribed.size} prescribed DOFs")
+        else:
+            values = np.broadcast_to(values, prescribed.shape)
         outside = np.setdiff1d(prescribed, active)
         if outside.size:
             raise ValueError(f"prescribed_dofs {outside[:5].tolist()}... are not active DOFs")
@@ -139,16 +147,18 @@ class HarmonicProblem:
     def _solve(self, freq: float, backend: str) -> HarmonicSolution:
         omega = float(angular_frequency(freq))
         f, d = self.free_dofs, self.prescribed_dofs
-        rhs = self.load[f].copy()
         xd = self.prescribed_values
+        cases = xd.shape[1:]  # () for one load case, (k,) for k cases
+        load = self.load.reshape((-1,) + (1,) * len(cases))
+        rhs = np.broadcast_to(load[f], (f.size,) + cases).copy()
         if d.size:
             rhs -= self._afd(omega) @ xd
         lu = factorize(self._aff(omega), backend=backend)
-        x = np.zeros(self.operator.shape[0], dtype=complex)
+        x = np.zeros((self.operator.shape[0],) + cases, dtype=complex)
         x[f] = lu.solve(rhs)
         x[d] = xd
-        reactions = (self._adf(omega) @ x[f] + self._add(omega) @ xd - self.load[d]
-                     if d.size else np.zeros(0, dtype=complex))
+        reactions = (self._adf(omega) @ x[f] + self._add(omega) @ xd - load[d]
+                     if d.size else np.zeros((0,) + cases, dtype=complex))
         return HarmonicSolution(freq, x, reactions, lu.metadata)
 
     def sweep(self, frequencies_hz: Sequence[float],
