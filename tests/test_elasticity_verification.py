@@ -242,3 +242,41 @@ def test_load_cases_share_one_factorisation():
         np.testing.assert_allclose(both.x[:, j], one.x, rtol=1e-10, atol=1e-18)
         np.testing.assert_allclose(both.reactions[:, j], one.reactions, rtol=1e-8,
                                    atol=1e-8 * np.abs(one.reactions).max())
+
+
+def test_hanging_bar_under_gravity():
+    """A nu = 0 bar fixed at x = 0 (rollers) under gravity g along +x: u(L) = rho g L^2 / (2E)
+    (quadratic in x, which P2 holds: 1e-9) and the support carries the weight rho V g."""
+    mat = SolidMaterial("nu0", 2780.0, 7.2e10, 0.0)
+    length, side, g = 2.0, 0.05, 9.81
+    model = StructuralModel(box((length, side, side), (4, 1, 1)), {"all": mat})
+    problem = _roller_bar(model, 0.0)
+    problem = HarmonicProblem(model.operator(), model.gravity_load([g, 0.0, 0.0]),
+                              prescribed_dofs=problem.prescribed_dofs,
+                              prescribed_values=problem.prescribed_values)
+    sol = problem.solve_static()
+    tip = _mean_ux(model, sol.x, "right")
+    assert tip == pytest.approx(mat.density * g * length**2 / (2 * mat.youngs_modulus), rel=1e-9)
+    left = np.searchsorted(problem.prescribed_dofs, model.boundary_dofs("left", (0,)))
+    weight = mat.density * length * side**2 * g
+    assert -sol.reactions[left].real.sum() == pytest.approx(weight, rel=1e-9)
+
+
+def test_point_load_is_work_equivalent_and_balanced():
+    """A point force F at an interior point: the load vector does work F . u for any P2
+    field u (here a rigid translation and rotation, exactly), and on the bar the supports
+    react with -F in total."""
+    model = StructuralModel(box((0.3, 0.02, 0.02), (6, 2, 2)), {"all": ALUMINIUM})
+    point, force = np.array([0.3, 0.013, 0.007]), np.array([2.0, -1.0, 0.5])
+    load = model.point_load(point, force)
+    modes = model.rigid_body_modes()
+    assert load @ modes[:, 0] == pytest.approx(force[0], rel=1e-12)
+    # rotation about z: u = (-y, x, 0) at the point
+    assert load @ modes[:, 5] == pytest.approx(-point[1] * force[0] + point[0] * force[1],
+                                               rel=1e-12)
+    problem = _roller_bar(model, 0.0)
+    problem = HarmonicProblem(model.operator(), load, prescribed_dofs=problem.prescribed_dofs,
+                              prescribed_values=problem.prescribed_values)
+    sol = problem.solve_static()
+    comp = problem.prescribed_dofs % 3
+    assert -sol.reactions[comp == 0].real.sum() == pytest.approx(force[0], rel=1e-9)
