@@ -1,0 +1,451 @@
+r"""The fluid: P2 Helmholtz with a spherical PML or an absorbing boundary, assembled once.
+
+The operator on the pressure unknowns (density-scaled forms of
+:mod:`vibroacoustic.physics.acoustics`) is affine in ``omega``; with
+``w^ = omega - i omega_s`` the (optionally shifted) stretch frequency,
+
+.. math::
+
+    A_a(\omega) = K_a - \omega^2 M_a
+      + \underbrace{\frac{\alpha}{\hat w} T_\sigma
+      - \frac{\omega^2\alpha}{\hat w} M_1 - \frac{\omega^2\alpha^2}{\hat w^2} M_2
+      - \frac{\omega^2\alpha^3}{\hat w^3} M_3
+      + \sum_{j=1}^{N} \Big[\frac{\hat w}{\hat w + \alpha\sigma_j} R_{0,j}
+      + \frac{2\alpha}{\hat w + \alpha\sigma_j} R_{1,j}
+      + \frac{\alpha^2}{\hat w(\hat w + \alpha\sigma_j)} R_{2,j}\Big]
+      + f_B(\omega) B_o + f_G(\omega) G_o}_{\text{PML, terminated}}
+      + \underbrace{\frac{i\omega}{c} B + \frac{1}{R} B
+      + \frac{R}{2(1 + i\omega R/c)} G}_{\text{ABC}},
+
+``alpha = -i`` (``s = 1 - i sigma / omega``), ``K_a`` the Laplacian on the fluid plus the
+tangential PML part, ``M_a`` the fluid and PML mass over ``c^2``, ``M_1, M_2, M_3`` the PML
+mass weighted by ``sigma + 2 tau``, ``2 sigma tau + tau^2``, ``sigma tau^2`` (over ``c^2``),
+``R_{m,j}`` the radial stiffness of sub-layer ``j`` weighted by ``tau^m``, ``B`` and ``G``
+the boundary mass and surface-gradient matrices (``_o``: on the PML's outer sphere, with
+the stretched-coordinate coefficients of :meth:`AcousticModel._assemble_pml_termination`).
+With ``N = 6`` sub-layers and the termination this is ``6 + 3 N + 2 = 26`` terms, all on
+the pattern of the P2 fluid matrix: evaluating the operator at a frequency is one weighted
+sum of stored arrays (measured 0.1 s for 14 k unknowns, against 1 s to assemble and 0.5 s
+to factorise). The split is exact given the piecewise-constant ``sigma``; what the
+sub-layers cost against a finer profile is measured in ``tests/test_acoustics_studies``.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+import warnings
+from collections.abc import Callable, Sequence
+
+import numpy as np
+import scipy.sparse as sp
+from skfem import Basis, ElementTetP1, ElementTetP2, FacetBasis
+from skfem.generic_utils import OrientedBoundary
+from skfem.mapping import MappingIsoparametric
+from skfem.mesh import Mesh
+
+from ..materials import FluidMaterial
+from ..physics.acoustics import (
+    PMLProfile,
+    boundary_mass_form,
+    boundary_source_form,
+    helmholtz_mass_form,
+    helmholtz_stiffness_form,
+    radial_stiffness_form,
+    surface_gradient_form,
+    tangential_stiffness_form,
+    weighted_mass_form,
+)
+from .structure import WHOLE_MESH
+from .affine import I_OMEGA, MINUS_OMEGA_SQUARED, ONE, AffineOperator, Coefficient
+
+__all__ = ["AcousticModel", "AffineLoad", "MIN_ELEMENTS_PER_WAVELENGTH", "robust_mapping"]
+
+logger = logging.getLogger(__name__)
+
+#: Below this many P2 elements per wavelength :meth:`AcousticModel.check_resolution`
+#: warns (about 8 nodes per wavelength; the sphere tests measured 0.05 dB at 4-5).
+MIN_ELEMENTS_PER_WAVELENGTH = 3.0
+
+
+class _RobustIsoparametric(MappingIsoparametric):
+    """scikit-fem's isoparametric mapping with a sturdier inverse: Newton from the element
+    centroid, unclipped, stopping on the largest update (scikit-fem's starts at (.5, .5,
+    .5), outside the reference tetrahedron, clips to the unit cube and sums the updates of
+    all points, which fails to converge on thin curved elements such as a shell layer)."""
+
+    strict = True  #: raise if the inverse does not converge (False: for point location)
+
+    def invF(self, x, tind=None, newton_max_iters=50, newton_tol=1e-12):
+        X = np.full(x.shape, 0.25)
+        step = np.inf
+        for _ in range(newton_max_iters):
+            dX = np.einsum("ijkl,jkl->ikl", self.invDF(X, tind), x - self.F(X, tind))
+            X = X + dX
+            step = float(np.abs(dX).max(initial=0.0))
+            if step < newton_tol:
+                return X
+        if step < 1e-9 or not self.strict:
+            return X
+        raise RuntimeError("inverse isoparametric mapping did not converge "
+                           f"(last step {step:.2e})")
+
+
+def robust_mapping(mesh: Mesh, strict: bool = True) -> MappingIsoparametric | None:
+    """A mapping for bases on curved (``MeshTet2``) meshes whose inverse converges on thin
+    elements; ``None`` (scikit-fem's default) for straight-sided meshes. ``strict=False``
+    returns the last Newton iterate instead of raising, for locating points (the candidate
+    elements that do not contain a point need not converge; they are rejected as outside).
+    """
+    if mesh.affine:
+        return None
+    attr = "_robust_mapping" if strict else "_locating_mapping"
+    if not hasattr(mesh, attr):
+        mapping = _RobustIsoparametric(mesh, mesh.elem(), mesh.bndelem)
+        mapping.strict = strict
+        object.__setattr__(mesh, attr, mapping)
+    return getattr(mesh, attr)
+
+
+class AffineLoad:
+    """``b(omega) = sum_j g_j(omega) b_j``: a right-hand side affine in frequency."""
+
+    def __init__(self, terms: Sequence[tuple[Coefficient, np.ndarray]]) -> None:
+        if not terms:
+            raise ValueError("terms=[] is not allowed: an affine load needs at least one term")
+        sizes = {np.shape(v) for _, v in terms}
+        if len(sizes) != 1:
+            raise ValueError(f"vectors of an affine load must share one shape, got {sizes}")
+        self.coefficients = tuple(c for c, _ in terms)
+        self.vectors = tuple(np.asarray(v) for _, v in terms)
+        self.shape = self.vectors[0].shape
+
+    def __call__(self, omega: float) -> np.ndarray:
+        return sum(c(omega) * v for c, v in zip(self.coefficients, self.vectors))
+
+    def __add__(self, other: AffineLoad) -> AffineLoad:
+        return AffineLoad(list(zip(self.coefficients, self.vectors))
+                          + list(zip(other.coefficients, other.vectors)))
+
+    def embedded(self, size: int, offset: int) -> AffineLoad:
+        """The load placed at ``offset`` in a vector of ``size`` (e.g. the ``p`` block of
+        the coupled ``[u; p]``)."""
+        out = []
+        for c, v in zip(self.coefficients, self.vectors):
+            full = np.zeros(size, dtype=np.result_type(v, float))
+            full[offset:offset + v.size] = v
+            out.append((c, full))
+        return AffineLoad(out)
+
+
+def _groups(mapping: dict | None) -> dict[str, np.ndarray]:
+    return {k: np.asarray(v) for k, v in (mapping or {}).items() if not k.startswith("gmsh:")}
+
+
+def _volume_groups(mesh: Mesh) -> dict[str, np.ndarray]:
+    groups = _groups(mesh.subdomains)
+    return groups if groups else {WHOLE_MESH: np.arange(mesh.nelements)}
+
+
+def _pick(groups: dict[str, np.ndarray], wanted: Sequence[str], kind: str) -> np.ndarray:
+    missing = [n for n in wanted if n not in groups]
+    if missing:
+        raise ValueError(f"{kind} {missing} not in the mesh: it has {sorted(groups)}")
+    if not wanted:
+        return np.zeros(0, dtype=np.int64)
+    return np.unique(np.concatenate([groups[n] for n in wanted]))
+
+
+class AcousticModel:
+    """Helmholtz (P2) in a fluid, with a spherical PML and/or a Bayliss-Turkel boundary.
+
+    Parameters
+    ----------
+    mesh : skfem.MeshTet1 or MeshTet2
+        With named ``subdomains`` and ``boundaries``.
+    fluid : FluidMaterial
+        The medium (water, air, any density and sound speed).
+    fluid_subdomains : sequence of str
+        Volume groups of physical fluid (``"all"`` for a mesh without volume groups).
+    pml_subdomains : sequence of str, optional
+        Volume groups of the PML (requires ``pml``).
+    pml : PMLProfile, optional
+        Its absorption profile (``inner_radius`` measured from ``centre``).
+    centre : 3-vector, optional
+        Centre of the PML and absorbing spheres, m (default origin).
+    absorbing_boundary : str, optional
+        Surface group carrying the Bayliss-Turkel condition (a sphere about ``centre``).
+    abc_order : int, optional
+        1 or 2 (default).
+    abc_radius : float, optional
+        Radius of that sphere; default the mean distance of its facet nodes from
+        ``centre``.
+    pml_outer : str, optional
+        The PML's outer surface group. Given, it carries the Bayliss-Turkel condition in the
+        stretched coordinate (:meth:`_assemble_pml_termination`); left out, the outer wall
+        is rigid. Give it: at low ``kR`` the layer compresses the near field rather than
+        absorbing it, and the rigid wall then reflects it (measured on the sphere tests).
+    pml_termination_order : int, optional
+        1 or 2 (default) for that condition.
+    intorder : int, optional
+        Quadrature order (default 4).
+
+    Attributes
+    ----------
+    basis : skfem.Basis
+        Scalar P2 on the fluid and PML elements; its global numbering is the pressure
+        numbering (``n_dofs``), of which ``dofs`` are unknowns.
+    element_mask : ndarray of bool
+        True for the fluid and PML elements.
+    assembly_time_s : float
+    """
+
+    def __init__(self, mesh: Mesh, fluid: FluidMaterial, fluid_subdomains: Sequence[str], *,
+                 pml_subdomains: Sequence[str] = (), pml: PMLProfile | None = None,
+                 centre: Sequence[float] = (0.0, 0.0, 0.0),
+                 absorbing_boundary: str | None = None, abc_order: int = 2,
+                 abc_radius: float | None = None, pml_outer: str | None = None,
+                 pml_termination_order: int = 2, intorder: int = 4) -> None:
+        if not isinstance(fluid, FluidMaterial):
+            raise ValueError(f"fluid={fluid!r} is not allowed: must be a FluidMaterial")
+        if not fluid_subdomains:
+            raise ValueError("fluid_subdomains=() is not allowed: name the fluid volume(s)")
+        if bool(pml_subdomains) != (pml is not None):
+            raise ValueError(f"pml_subdomains={list(pml_subdomains)!r} and pml={pml!r}: give "
+                             "both (a PML) or neither")
+        if pml_outer is not None and pml is None:
+            raise ValueError(f"pml_outer={pml_outer!r} needs a PML (pml=...)")
+        if pml_termination_order not in (1, 2):
+            raise ValueError(f"pml_termination_order={pml_termination_order!r} is not "
+                             "allowed: 1 or 2")
+        if abc_order not in (1, 2):
+            raise ValueError(f"abc_order={abc_order!r} is not allowed: 1 or 2")
+        if pml is not None and pml.sound_speed != fluid.sound_speed:
+            raise ValueError(f"pml.sound_speed={pml.sound_speed!r} differs from the fluid's "
+                             f"{fluid.sound_speed!r}")
+        volumes = _volume_groups(mesh)
+        self.mesh = mesh
+        self.fluid = fluid
+        self.pml = pml
+        self.centre = np.asarray(centre, dtype=float).reshape(3)
+        self.intorder = intorder
+        self.fluid_elements = _pick(volumes, fluid_subdomains, "fluid subdomain(s)")
+        self.pml_elements = _pick(volumes, pml_subdomains, "PML subdomain(s)")
+        if np.intersect1d(self.fluid_elements, self.pml_elements).size:
+            raise ValueError("fluid and PML subdomains overlap")
+        self.elements = np.union1d(self.fluid_elements, self.pml_elements)
+        self.element_mask = np.zeros(mesh.nelements, dtype=bool)
+        self.element_mask[self.elements] = True
+        self.basis = Basis(mesh, ElementTetP2(), intorder=intorder, elements=self.elements)
+        self.n_dofs = self.basis.N
+        self.dofs = np.unique(self.basis.element_dofs)
+        self.absorbing_boundary = absorbing_boundary
+        self.abc_order = abc_order
+        self.abc_radius: float | None = None
+
+        start = time.perf_counter()
+        c2 = fluid.sound_speed ** 2
+        fb = Basis(mesh, ElementTetP2(), intorder=intorder, elements=self.fluid_elements)
+        stiffness = helmholtz_stiffness_form.assemble(fb)
+        mass = helmholtz_mass_form.assemble(fb) / c2
+        terms: list[tuple[Coefficient, sp.spmatrix]] = []
+        if pml is not None:
+            pml_terms, pml_k, pml_m = self._assemble_pml(pml, c2)
+            stiffness = stiffness + pml_k
+            mass = mass + pml_m
+            terms += pml_terms
+        terms = [(ONE, stiffness), (MINUS_OMEGA_SQUARED, mass)] + terms
+        if absorbing_boundary is not None:
+            terms += self._assemble_abc(absorbing_boundary, abc_order, abc_radius)
+        if pml_outer is not None:
+            terms += self._assemble_pml_termination(pml_outer, pml_termination_order)
+        self.terms = terms
+        self.assembly_time_s = time.perf_counter() - start
+        logger.info("acoustics: %d DOF, %d affine terms, assembled in %.2f s",
+                    self.dofs.size, len(terms), self.assembly_time_s)
+
+    # --- assembly -----------------------------------------------------------------
+
+    def _assemble_pml(self, pml: PMLProfile, c2: float
+                      ) -> tuple[list[tuple[Coefficient, sp.spmatrix]], sp.spmatrix, sp.spmatrix]:
+        mesh, elems, order = self.mesh, self.pml_elements, self.intorder
+        p2 = Basis(mesh, ElementTetP2(), intorder=order, elements=elems)
+        p1 = Basis(mesh, ElementTetP1(), intorder=order, elements=elems)
+        nodal_r = np.linalg.norm(p1.doflocs - self.centre[:, None], axis=0)
+        r_h = np.asarray(p1.interpolate(nodal_r))  # (elements, points): linear interpolant
+        vertex_r = np.linalg.norm(mesh.p[:, mesh.t[:, elems]] - self.centre[:, None, None],
+                                  axis=0)
+        layer = pml.sublayer_of(vertex_r.mean(axis=0))  # per element
+        sigma = pml.sublayer_sigma[layer][:, None] * np.ones_like(r_h)
+        tau = pml.integrated_sigma(r_h) / r_h
+        alpha = pml.alpha
+        x = np.asarray(p2.global_coordinates()) - self.centre[:, None, None]
+        rhat = x / np.linalg.norm(x, axis=0)
+        kw = {"rhat": rhat}
+        ones = np.ones_like(r_h)
+        t0 = tangential_stiffness_form.assemble(p2, weight=ones, **kw)
+        t_sigma = tangential_stiffness_form.assemble(p2, weight=sigma, **kw)
+        m0 = weighted_mass_form.assemble(p2, weight=ones) / c2
+        m1 = weighted_mass_form.assemble(p2, weight=sigma + 2 * tau) / c2
+        m2 = weighted_mass_form.assemble(p2, weight=2 * sigma * tau + tau ** 2) / c2
+        m3 = weighted_mass_form.assemble(p2, weight=sigma * tau ** 2) / c2
+        h = pml.stretch_frequency  # omega^ (= omega without a frequency shift)
+        terms: list[tuple[Coefficient, sp.spmatrix]] = [
+            (Coefficient("alpha/omega^", lambda w: alpha / h(w)), t_sigma),
+            (Coefficient("-omega^2 alpha/omega^", lambda w: -w * w * alpha / h(w)), m1),
+            (Coefficient("-omega^2 alpha^2/omega^^2", lambda w: -w * w * alpha ** 2 / h(w) ** 2),
+             m2),
+            (Coefficient("-omega^2 alpha^3/omega^^3", lambda w: -w * w * alpha ** 3 / h(w) ** 3),
+             m3),
+        ]
+        for j, sj in enumerate(pml.sublayer_sigma):
+            sel = np.flatnonzero(layer == j)
+            if sel.size == 0:
+                raise ValueError(f"PML sub-layer {j} (r in [{pml.sublayer_edges[j]:.4g}, "
+                                 f"{pml.sublayer_edges[j + 1]:.4g}] m) has no elements: is the "
+                                 "PML profile's inner_radius/thickness that of the mesh?")
+            sub = Basis(mesh, ElementTetP2(), intorder=order, elements=elems[sel])
+            rw = tau[sel]
+            kw = {"rhat": rhat[:, sel]}
+            one = np.ones_like(rw)
+            for m, (name, fun) in enumerate((
+                    (f"omega^/(omega^+alpha sigma_{j})",
+                     lambda w, s=sj: h(w) / (h(w) + alpha * s)),
+                    (f"2 alpha/(omega^+alpha sigma_{j})",
+                     lambda w, s=sj: 2 * alpha / (h(w) + alpha * s)),
+                    (f"alpha^2/(omega^(omega^+alpha sigma_{j}))",
+                     lambda w, s=sj: alpha * alpha / (h(w) * (h(w) + alpha * s))))):
+                weight = one if m == 0 else rw ** m
+                mat = radial_stiffness_form.assemble(sub, weight=weight, **kw)
+                terms.append((Coefficient(name, fun), mat))
+        return terms, t0, m0
+
+    def _assemble_abc(self, boundary: str, order: int, radius: float | None
+                      ) -> list[tuple[Coefficient, sp.spmatrix]]:
+        fb = self.facet_basis(boundary)
+        if radius is None:
+            pts = self.mesh.p[:, np.unique(self.mesh.facets[:, fb.find])]
+            radius = float(np.linalg.norm(pts - self.centre[:, None], axis=0).mean())
+        self.abc_radius = radius
+        c = self.fluid.sound_speed
+        bmass = boundary_mass_form.assemble(fb)
+        terms: list[tuple[Coefficient, sp.spmatrix]] = [
+            (I_OMEGA, bmass / c), (ONE, bmass / radius)]
+        if order == 2:
+            grad_s = surface_gradient_form.assemble(fb)
+            terms.append((Coefficient("R/(2(1+i omega R/c))",
+                                      lambda w, r=radius: r / (2.0 * (1.0 + 1j * w * r / c))),
+                          grad_s))
+        return terms
+
+    def _assemble_pml_termination(self, boundary: str, order: int
+                                  ) -> list[tuple[Coefficient, sp.spmatrix]]:
+        """Bayliss-Turkel condition in the stretched coordinate at the PML's outer sphere.
+
+        At ``r = R_o`` the stretch is ``s~_o = 1 + alpha tau_o / omega`` and ``r~ = R_o
+        s~_o``; the flux ``(s~^2/s) d_r p = s~^2 d_r~ p`` with ``d_r~ p = -(ik + 1/r~) p +
+        r~ Delta_Gamma~ p / (2(1 + ik r~))`` gives the boundary terms ``(ik s~_o^2 + s~_o /
+        R_o) B_o + r~/(2(1 + ik r~)) G_o`` (``dS~ = s~^2 dS`` and ``grad_Gamma~ =
+        grad_Gamma / s~`` cancel in the second): one matrix each, exact coefficients.
+        It makes the truncation exact for the monopole and dipole parts of the field that
+        are left at the outer wall, which at low ``kR`` is most of it (the near field is
+        compressed, not absorbed, by the layer).
+        """
+        pml = self.pml
+        assert pml is not None
+        fb = self.facet_basis(boundary)
+        r_out = pml.inner_radius + pml.thickness
+        tau = float(pml.integrated_sigma(r_out)) / r_out
+        a, c = pml.alpha, self.fluid.sound_speed
+
+        def st(w: float) -> complex:
+            return 1.0 + a * tau / pml.stretch_frequency(w)
+
+        bmass = boundary_mass_form.assemble(fb)
+        terms: list[tuple[Coefficient, sp.spmatrix]] = [
+            (Coefficient("i k s~^2 + s~/R_o",
+                         lambda w: 1j * w / c * st(w) ** 2 + st(w) / r_out), bmass)]
+        if order == 2:
+            terms.append((Coefficient("r~/(2(1+i k r~))",
+                                      lambda w: r_out * st(w) / (2.0 * (1.0 + 1j * w / c
+                                                                        * r_out * st(w)))),
+                          surface_gradient_form.assemble(fb)))
+        return terms
+
+    # --- public API ---------------------------------------------------------------
+
+    def operator(self) -> AffineOperator:
+        """``A_a(omega)`` on the pressure numbering (``n_dofs``)."""
+        return AffineOperator(self.terms)
+
+    def facets(self, boundary: str) -> np.ndarray:
+        """Facet indices of the named surface group, which must touch the fluid."""
+        groups = _groups(self.mesh.boundaries)
+        if boundary not in groups:
+            raise ValueError(f"boundary={boundary!r} is not in the mesh: it has "
+                             f"{sorted(groups)}")
+        facets = np.asarray(groups[boundary])
+        touches = (self.element_mask[self.mesh.f2t[0, facets]]
+                   | np.where(self.mesh.f2t[1, facets] >= 0,
+                              self.element_mask[np.maximum(self.mesh.f2t[1, facets], 0)],
+                              False))
+        if not touches.all():
+            raise ValueError(f"boundary={boundary!r}: {int((~touches).sum())} of its facets "
+                             "touch no fluid element")
+        return facets
+
+    def facet_basis(self, boundary: str, intorder: int | None = None) -> FacetBasis:
+        """P2 facet basis on ``boundary`` with traces from the fluid side; ``w.n`` points
+        out of the fluid (into the structure on a wet surface, outward on the outer
+        boundary). On a surface with fluid on both sides the side is that of the facet's
+        first fluid element."""
+        facets = self.facets(boundary)
+        ori = np.where(self.element_mask[self.mesh.f2t[0, facets]], 0, 1)
+        oriented = OrientedBoundary(np.asarray(facets, dtype=np.int32), ori)
+        return FacetBasis(self.mesh, ElementTetP2(), facets=oriented,
+                          mapping=robust_mapping(self.mesh),
+                          intorder=self.intorder if intorder is None else intorder)
+
+    def normal_velocity_load(self, boundary: str,
+                             normal_velocity: complex | Callable[[np.ndarray, np.ndarray],
+                                                                 np.ndarray]) -> AffineLoad:
+        """``b(omega) = i omega rho \\int v_n q dS`` for a wall moving with normal velocity
+        ``v_n`` (m/s, along the normal *into the fluid*).
+
+        ``normal_velocity`` is a constant or a function ``(x, n) -> v_n`` of the points
+        ``x`` (3, ...) and the normals ``n`` (3, ...) into the fluid.
+        """
+        fb = self.facet_basis(boundary)
+        n_into_fluid = -fb.normals
+        x = np.asarray(fb.global_coordinates())
+        if callable(normal_velocity):
+            vn = np.asarray(normal_velocity(x, n_into_fluid))
+        else:
+            vn = complex(normal_velocity) * np.ones(x.shape[1:])
+        vec = boundary_source_form.assemble(fb, vn=vn) * self.fluid.density
+        return AffineLoad([(I_OMEGA, vec)])
+
+    def max_element_size(self) -> float:
+        """Longest edge of the fluid and PML elements, m."""
+        t = self.mesh.t[:, self.elements]
+        x = self.mesh.p[:, t]
+        longest = 0.0
+        for i, j in ((0, 1), (1, 2), (0, 2), (0, 3), (1, 3), (2, 3)):
+            longest = max(longest, float(np.linalg.norm(x[:, i] - x[:, j], axis=0).max()))
+        return longest
+
+    def elements_per_wavelength(self, frequency_hz: float) -> float:
+        """``lambda / h_max`` at ``frequency_hz``."""
+        return self.fluid.sound_speed / frequency_hz / self.max_element_size()
+
+    def check_resolution(self, frequencies_hz: Sequence[float],
+                         minimum: float = MIN_ELEMENTS_PER_WAVELENGTH) -> float:
+        """Warn (``UserWarning``, naming the number) if at the highest frequency there
+        are fewer than ``minimum`` P2 elements per wavelength; return that number."""
+        fmax = float(np.max(frequencies_hz))
+        n = self.elements_per_wavelength(fmax)
+        if n < minimum:
+            warnings.warn(f"only {n:.2f} P2 elements per wavelength at {fmax:g} Hz in "
+                          f"{self.fluid.name} (h_max = {self.max_element_size():.4g} m); "
+                          f"at least {minimum:g} are advised", UserWarning, stacklevel=2)
+        return n

@@ -1,0 +1,172 @@
+r"""The structure-fluid system of Eq. (21): displacement ``u`` and pressure ``p`` together.
+
+.. math::
+
+    \left(\begin{bmatrix} K_s & K_{as} \\ 0 & K_a \end{bmatrix}
+    - \omega^2 \begin{bmatrix} M_s & 0 \\ M_{as} & M_a \end{bmatrix}
+    + \text{PML / ABC terms in the } (p, p) \text{ block}\right)
+    \begin{bmatrix} u \\ p \end{bmatrix}
+    = \begin{bmatrix} F \\ 0 \end{bmatrix},
+
+``K_s, M_s`` from :class:`~vibroacoustic.system.structure.StructuralModel` (any number of
+solid subdomains, mixed rubber included), ``K_a, M_a`` and the absorbing terms from
+:class:`~vibroacoustic.system.acoustic.AcousticModel`, and on the wet surface ``Gamma``
+(normal ``n`` from the structure into the fluid, :mod:`vibroacoustic.physics.coupling`)
+
+.. math::
+
+    (K_{as})_{ij} = \int_\Gamma N^p_j\,(n\cdot N^u_i)\,dS,\qquad M_{as} = -\rho K_{as}^T .
+
+The operator is unsymmetric and is kept so (no symmetrising change of variables). Each
+block term keeps its scalar ``f_j(omega)``, so the joint operator is an
+:class:`~vibroacoustic.system.affine.AffineOperator` over ``[u; p]`` with unknowns
+``u`` numbered as the structure's (``structure.n_dofs``) followed by ``p`` numbered as the
+fluid's (``acoustic.n_dofs``).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+
+import numpy as np
+import scipy.sparse as sp
+from skfem import ElementTetP2, ElementVector, FacetBasis
+from skfem.generic_utils import OrientedBoundary
+
+from ..physics.coupling import pressure_traction_form, wet_surface_coupling_form
+from .acoustic import AcousticModel, AffineLoad, robust_mapping
+from .affine import MINUS_OMEGA_SQUARED, ONE, AffineOperator, Coefficient
+from .structure import StructuralModel
+
+__all__ = ["CoupledModel"]
+
+logger = logging.getLogger(__name__)
+
+
+class CoupledModel:
+    """Eq. (21) as an explicit block object.
+
+    Parameters
+    ----------
+    structure : StructuralModel
+    acoustic : AcousticModel
+        On the same mesh (conforming wet surface).
+    wet_surface : str
+        Surface group between them; every facet must have a structural element on one
+        side and a fluid element on the other.
+
+    Attributes
+    ----------
+    coupling : scipy.sparse.csr_matrix
+        ``K_as``, ``(structure.n_dofs, acoustic.n_dofs)``.
+    n_u, n_dofs : int
+        Size of the ``u`` block and of ``[u; p]``.
+    dofs : ndarray
+        The joint unknowns (structure's, then the fluid's shifted by ``n_u``).
+    """
+
+    def __init__(self, structure: StructuralModel, acoustic: AcousticModel,
+                 wet_surface: str) -> None:
+        if structure.mesh is not acoustic.mesh:
+            raise ValueError("structure and acoustic models must be built on the same mesh "
+                             "object (a conforming wet surface)")
+        self.structure = structure
+        self.acoustic = acoustic
+        self.wet_surface = wet_surface
+        mesh = structure.mesh
+        groups = {k: v for k, v in (mesh.boundaries or {}).items() if not k.startswith("gmsh:")}
+        if wet_surface not in groups:
+            raise ValueError(f"wet_surface={wet_surface!r} is not in the mesh: it has "
+                             f"{sorted(groups)}")
+        facets = np.asarray(groups[wet_surface])
+        solid = np.zeros(mesh.nelements, dtype=bool)
+        solid[structure.elements] = True
+        fluid = np.zeros(mesh.nelements, dtype=bool)
+        fluid[acoustic.elements] = True
+        e0, e1 = mesh.f2t[0, facets], mesh.f2t[1, facets]
+        s0 = solid[e0]
+        s1 = np.where(e1 >= 0, solid[np.maximum(e1, 0)], False)
+        f0 = fluid[e0]
+        f1 = np.where(e1 >= 0, fluid[np.maximum(e1, 0)], False)
+        ok = (s0 & f1) | (s1 & f0)
+        if not ok.all():
+            raise ValueError(f"wet_surface={wet_surface!r}: {int((~ok).sum())} of "
+                             f"{facets.size} facets do not separate a structural element from "
+                             "a fluid element (does the fluid enclose the structure?)")
+        self.wet_facets = OrientedBoundary(facets.astype(np.int32), np.where(s0, 0, 1))
+        start = time.perf_counter()
+        ub = self.wet_surface_basis()
+        pb = FacetBasis(mesh, ElementTetP2(), facets=self.wet_facets, intorder=acoustic.intorder,
+                        mapping=robust_mapping(mesh))
+        kas_u = wet_surface_coupling_form.assemble(pb, ub).tocsr()  # (N_u, N_p)
+        self.n_u = structure.n_dofs
+        n_p = acoustic.n_dofs
+        kas = sp.vstack([kas_u, sp.csr_matrix((self.n_u - kas_u.shape[0], n_p))]).tocsr()
+        self.coupling = kas
+        self.coupling_time_s = time.perf_counter() - start
+        self.n_dofs = self.n_u + n_p
+        self.dofs = np.concatenate([structure.dofs, self.n_u + acoustic.dofs])
+
+    def wet_surface_basis(self) -> FacetBasis:
+        """Vector P2 facet basis of the structure on the wet surface; ``w.n`` points from
+        the structure into the fluid."""
+        return FacetBasis(self.structure.mesh, ElementVector(ElementTetP2()),
+                          facets=self.wet_facets, intorder=self.acoustic.intorder,
+                          mapping=robust_mapping(self.structure.mesh))
+
+    def blocks(self) -> dict[str, sp.spmatrix]:
+        """The named blocks of Eq. (21): ``Ks, Ms, Kas, Mas`` (the fluid terms are
+        ``acoustic.terms``)."""
+        return {"Ks": self.structure.stiffness(), "Ms": self.structure.mass(),
+                "Kas": self.coupling,
+                "Mas": -self.acoustic.fluid.density * self.coupling.T.tocsr()}
+
+    def operator(self) -> AffineOperator:
+        """``A(omega)`` over ``[u; p]``, unsymmetric as in Eq. (21)."""
+        b = self.blocks()
+        n_u, n_p = self.n_u, self.acoustic.n_dofs
+        zu, zp = sp.csr_matrix((n_u, n_u)), sp.csr_matrix((n_p, n_p))
+        zup, zpu = sp.csr_matrix((n_u, n_p)), sp.csr_matrix((n_p, n_u))
+        merged: dict[Coefficient, list] = {}
+        order: list[Coefficient] = []
+
+        def add(coef: Coefficient, matrix: sp.spmatrix) -> None:
+            if coef not in merged:
+                merged[coef] = []
+                order.append(coef)
+            merged[coef].append(matrix)
+
+        add(ONE, sp.bmat([[b["Ks"], b["Kas"]], [zpu, zp]]))
+        add(MINUS_OMEGA_SQUARED, sp.bmat([[b["Ms"], zup], [b["Mas"], zp]]))
+        for coef, mat in self.acoustic.terms:
+            add(coef, sp.bmat([[zu, zup], [zpu, mat]]))
+        return AffineOperator([(c, sum(merged[c]).tocsr()) for c in order])
+
+    def split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(u, p)`` parts of a joint vector."""
+        return x[:self.n_u], x[self.n_u:]
+
+    def structural_load(self, vector: np.ndarray) -> np.ndarray:
+        """A structural load (e.g. ``structure.point_load(...)``) in the joint numbering."""
+        out = np.zeros(self.n_dofs, dtype=np.result_type(vector, float))
+        out[:self.n_u] = vector
+        return out
+
+    def pressure_load(self, boundary: str, pressure: complex) -> np.ndarray:
+        """Joint load of a uniform ``pressure`` (Pa) on a structural surface, pushing
+        against its outward normal (e.g. internal pressure on a cavity wall)."""
+        mesh = self.structure.mesh
+        facets = self.structure.facets(boundary)
+        solid = np.zeros(mesh.nelements, dtype=bool)
+        solid[self.structure.elements] = True
+        ori = np.where(solid[mesh.f2t[0, facets]], 0, 1)
+        fb = FacetBasis(mesh, ElementVector(ElementTetP2()),
+                        facets=OrientedBoundary(np.asarray(facets, np.int32), ori),
+                        mapping=robust_mapping(mesh))
+        vec = pressure_traction_form.assemble(fb, pressure=np.full(fb.dx.shape, complex(pressure)))
+        return self.structural_load(vec)
+
+    def fluid_load(self, load: AffineLoad) -> AffineLoad:
+        """An acoustic load (e.g. a normal-velocity source) in the joint numbering."""
+        return load.embedded(self.n_dofs, self.n_u)
