@@ -104,7 +104,7 @@ def test_stiffness_rises_with_hardness_and_width_falls_with_thickness(claims, di
 def test_stiffness_falls_with_frequency(claims):
     """Sec. 4.1: K_D decreases with frequency (the rubber's own inertia, -omega^2 M). Radial
     over 10-500-1000 Hz for every ring; axial up to 500 Hz only: the axial stiffness dips
-    to ~0 near the layer's quarter-wave frequency c_s / (4 h) (850-1230 Hz here) and
+    to ~0 near the layer's quarter-wave frequency c_s / (4 h) (830-1380 Hz here) and
     rises again beyond it, which the paper's band does not show."""
     for curves in claims.values():
         assert np.all(np.diff(curves["radial"]) < 0)
