@@ -16,28 +16,18 @@ import time
 
 import numpy as np
 import scipy.sparse as sp
-from skfem import Basis, BilinearForm, ElementTetP2, MeshTet
-from skfem.helpers import dot, grad
+from skfem import Basis, ElementTetP2, MeshTet
 
+from vibroacoustic.physics.acoustics import helmholtz_mass_form, helmholtz_stiffness_form
 from vibroacoustic.solve import available_backends, factorize
-
-
-@BilinearForm
-def _stiffness(u, v, w):
-    return dot(grad(u), grad(v))
-
-
-@BilinearForm
-def _mass(u, v, w):
-    return u * v
 
 
 def helmholtz_system(refine: int, wavenumber: float = 8.0) -> tuple[sp.csr_matrix, float]:
     """P2 Helmholtz matrix on a cube refined ``refine`` times, and its assembly time (s)."""
     start = time.perf_counter()
     basis = Basis(MeshTet.init_tensor(*(np.linspace(0, 1, 2 + 2**refine),) * 3), ElementTetP2())
-    k = _stiffness.assemble(basis)
-    m = _mass.assemble(basis)
+    k = helmholtz_stiffness_form.assemble(basis)
+    m = helmholtz_mass_form.assemble(basis)
     a = (k - wavenumber**2 * (1 - 0.05j) * m).tocsr()
     # An unsymmetric part like the u-p coupling blocks: a random skew pattern, small.
     n = a.shape[0]

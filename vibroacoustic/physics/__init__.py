@@ -20,7 +20,6 @@ from .elasticity import (
     divergence_form,
     mass_form,
     shear_form,
-    strain_energy_form,
     surface_traction,
 )
 
@@ -42,6 +41,5 @@ __all__ = [
     "divergence_form",
     "mass_form",
     "shear_form",
-    "strain_energy_form",
     "surface_traction",
 ]

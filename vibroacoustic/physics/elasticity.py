@@ -39,7 +39,6 @@ __all__ = [
     "divergence_form",
     "shear_form",
     "mass_form",
-    "strain_energy_form",
     "surface_traction",
     "body_force",
     "pressure_divergence_form",
@@ -77,33 +76,22 @@ def pressure_mass_form(p, q, w):
     return p * q
 
 
-def strain_energy_form(lam: complex, mu: complex) -> BilinearForm:
-    """``lambda a_lambda + mu a_mu`` for one homogeneous material, as a single form."""
+def _constant_vector_load(vector: np.ndarray) -> LinearForm:
+    """``int f . v`` for a constant vector ``f``, on whatever basis it is assembled."""
+    f = np.asarray(vector, dtype=float).reshape(3)
 
-    @BilinearForm
-    def form(u, v, w):
-        return lam * div(u) * div(v) + 2.0 * mu * ddot(sym_grad(u), sym_grad(v))
+    @LinearForm
+    def form(v, w):
+        return f[0] * v[0] + f[1] * v[1] + f[2] * v[2]
 
     return form
 
 
 def surface_traction(traction: np.ndarray) -> LinearForm:
     """``int t . v dS`` for a constant traction vector ``t`` (Pa), on a facet basis."""
-    t = np.asarray(traction, dtype=float).reshape(3)
-
-    @LinearForm
-    def form(v, w):
-        return t[0] * v[0] + t[1] * v[1] + t[2] * v[2]
-
-    return form
+    return _constant_vector_load(traction)
 
 
 def body_force(force_density: np.ndarray) -> LinearForm:
     """``int b . v dV`` for a constant body force density ``b`` (N/m^3)."""
-    b = np.asarray(force_density, dtype=float).reshape(3)
-
-    @LinearForm
-    def form(v, w):
-        return b[0] * v[0] + b[1] * v[1] + b[2] * v[2]
-
-    return form
+    return _constant_vector_load(force_density)
