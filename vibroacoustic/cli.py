@@ -1,4 +1,5 @@
-"""Command line: ``vibroacoustic study --list`` and ``vibroacoustic study NAME [--out DIR]``."""
+"""Command line: ``vibroacoustic study --list``, ``vibroacoustic study NAME [--out DIR]`` and
+``vibroacoustic solve CASE.toml [--out DIR]``."""
 
 from __future__ import annotations
 
@@ -53,7 +54,30 @@ def build_parser() -> argparse.ArgumentParser:
                       help="glider only: add a fluid sphere and PML of this medium")
     mesh.add_argument("--out", type=Path, default=Path("results") / "mesh", metavar="DIR",
                       help="output folder (default: ./results/mesh)")
+
+    solve = sub.add_parser("solve", help="solve a case file (your own gmsh mesh, no code)",
+                           description="Solve a TOML case file (schema: docs/case_files.md) "
+                           "and write DIR/results.csv (freq_hz, then the outputs) and "
+                           "DIR/metadata.json.")
+    solve.add_argument("case", type=Path, metavar="CASE.toml", help="the case file")
+    solve.add_argument("--out", type=Path, default=None, metavar="DIR",
+                       help="output folder (default: ./results/<case name>)")
     return parser
+
+
+def _solve_case(args: argparse.Namespace) -> int:
+    from .case import CaseError, load_case, solve_case
+
+    try:
+        case = load_case(args.case)
+        out = args.out if args.out is not None else Path("results") / case.name
+        result = solve_case(case, out)
+    except CaseError as err:
+        print(f"vibroacoustic solve: {args.case}: {err}", file=sys.stderr)
+        return 2
+    for path in result.paths:
+        print(path)
+    return 0
 
 
 def _configure_logging(verbose: bool, quiet: bool) -> None:
@@ -143,6 +167,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _run_studies(args)
     if args.command == "mesh":
         return _build_mesh(args)
+    if args.command == "solve":
+        return _solve_case(args)
     parser.print_help()
     return 0
 
