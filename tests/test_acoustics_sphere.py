@@ -201,14 +201,16 @@ def test_pulsating_sphere_in_air_with_pml(air_pml, frequency_hz):
     assert abs(err_db) < 0.05
 
 
+@pytest.mark.parametrize("fluid", [WATER, AIR], ids=["water", "air"])
 @pytest.mark.parametrize("frequency_hz", [100.0, 2000.0])
-def test_pulsating_sphere_with_first_order_abc(abc_mesh, frequency_hz):
+def test_pulsating_sphere_with_first_order_abc(abc_mesh, frequency_hz, fluid):
     """BGT1 is exact for a monopole, so only discretisation error is left (measured
-    0.001 dB). This proves nothing about the ABC (see the dipole test); it checks the
-    load, the boundary terms and the power."""
-    model = AcousticModel(abc_mesh, WATER, FLUID, absorbing_boundary=ABSORBING_BOUNDARY,
+    -0.0004 and -0.0007 dB at 100 and 2000 Hz in water, -0.0005 and -0.0007 dB in air;
+    0.02 dB bounds them). This proves nothing about the ABC (see the dipole test); it checks
+    the load, the boundary terms and the power, in water and in air (ka up to 3.7)."""
+    model = AcousticModel(abc_mesh, fluid, FLUID, absorbing_boundary=ABSORBING_BOUNDARY,
                           abc_order=1)
-    assert abs(power_error_db(model, 0, WATER, frequency_hz)[0]) < 0.02
+    assert abs(power_error_db(model, 0, fluid, frequency_hz)[0]) < 0.02
 
 
 def test_wrong_pml_sign_amplifies_and_is_detected(pml_mesh):
