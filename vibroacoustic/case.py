@@ -791,24 +791,6 @@ def _pressure_load(structure, surface: str, pressure: float) -> np.ndarray:
     return out
 
 
-class _Response:
-    """Area-averaged ``|a| = omega^2 |u|`` over a surface of the structure."""
-
-    def __init__(self, mesh, facets: np.ndarray) -> None:
-        from skfem import ElementTetP2, ElementVector, FacetBasis
-
-        from .system.acoustic import robust_mapping
-
-        self.basis = FacetBasis(mesh, ElementVector(ElementTetP2()), facets=facets, intorder=4,
-                                mapping=robust_mapping(mesh))
-        self.area = float(np.sum(self.basis.dx))
-
-    def __call__(self, u: np.ndarray, omega: float) -> float:
-        uh = np.asarray(self.basis.interpolate(u[:self.basis.N]))
-        magnitude = omega ** 2 * np.sqrt(np.sum(np.abs(uh) ** 2, axis=0))
-        return float(np.sum(magnitude * self.basis.dx) / self.area)
-
-
 def solve_case(case_or_path: Case | str | Path, out_dir: str | Path | None = None
                ) -> CaseResult:
     """Solve a case at its frequencies; with ``out_dir``, write ``results.csv`` and
@@ -833,6 +815,7 @@ def solve_case(case_or_path: Case | str | Path, out_dir: str | Path | None = Non
     from .mesh.loader import MeshTagError, load_mesh
     from .physics.acoustics import PMLProfile
     from .post import (
+        SurfaceAcceleration,
         AIR_PRESSURE_REFERENCE,
         WATER_PRESSURE_REFERENCE,
         closed_surface_power,
@@ -953,7 +936,8 @@ def solve_case(case_or_path: Case | str | Path, out_dir: str | Path | None = Non
              if case.fixed else np.zeros(0, dtype=np.int64))
     active = np.setdiff1d(dofs, fixed)
     reduced = operator.submatrix(active, active)
-    responses = {s: _Response(mesh, structure.facets(s)) for s in case.outputs.responses}
+    responses = {s: SurfaceAcceleration(mesh, structure.facets(s))
+                 for s in case.outputs.responses}
     assembly_time = time.perf_counter() - assembly_start
 
     resolution = None
@@ -1001,7 +985,7 @@ def solve_case(case_or_path: Case | str | Path, out_dir: str | Path | None = Non
                     row[f"{label}_pressure_pa"] = float(abs(value))
                     row[f"{label}_spl_db"] = float(sound_pressure_level_db(value, p_ref))
         for surface, response in responses.items():
-            accel = response(x[:structure.n_dofs], omega)
+            accel = response(x[:structure.n_dofs], omega)[1]
             row[f"{surface}_accel_ms2"] = accel
             row[f"{surface}_accel_db"] = float(acceleration_level_db(accel))
         rows.append(row)

@@ -75,7 +75,7 @@ from .materials import AIR, WATER, FluidMaterial, SolidMaterial
 from .solve.direct import factorize
 from .system.affine import MINUS_OMEGA_SQUARED, ONE, AffineOperator
 
-__all__ = ["GliderSweep", "GliderSweepResult", "CONFIGURATIONS", "MEDIA", "WingResponse"]
+__all__ = ["GliderSweep", "GliderSweepResult", "CONFIGURATIONS", "MEDIA"]
 
 logger = logging.getLogger(__name__)
 
@@ -86,34 +86,6 @@ CONFIGURATIONS: tuple[str, ...] = ("none", "single_stage", "two_stage")
 MEDIA: dict[str, FluidMaterial | None] = {"vacuum": None, "water": WATER, "air": AIR}
 #: The configuration insertion loss is measured against.
 REFERENCE_CONFIGURATION = "none"
-
-
-class WingResponse:
-    """Area averages of the acceleration over a structural surface (``wing_front``).
-
-    Parameters
-    ----------
-    mesh : skfem mesh
-    facets : ndarray
-        Facet indices of the surface.
-    """
-
-    def __init__(self, mesh: Any, facets: np.ndarray) -> None:
-        from skfem import ElementTetP2, ElementVector, FacetBasis
-
-        from .system.acoustic import robust_mapping
-
-        self.basis = FacetBasis(mesh, ElementVector(ElementTetP2()), facets=facets,
-                                intorder=4, mapping=robust_mapping(mesh))
-        self.area = float(np.sum(self.basis.dx))
-
-    def __call__(self, u: np.ndarray, omega: float) -> tuple[np.ndarray, float]:
-        """``(mean complex a vector (3,), mean |a|)`` of ``a = -omega^2 u``, m/s^2."""
-        uh = np.asarray(self.basis.interpolate(np.asarray(u)[:self.basis.N]))  # (3, f, q)
-        a = -omega ** 2 * uh
-        vector = np.sum(a * self.basis.dx, axis=(1, 2)) / self.area
-        magnitude = np.sqrt(np.sum(np.abs(a) ** 2, axis=0))
-        return vector, float(np.sum(magnitude * self.basis.dx) / self.area)
 
 
 @dataclass(frozen=True)
@@ -252,6 +224,7 @@ class GliderSweep:
         from geometry.sizing import sizing_preset
 
         from .mesh import load_mesh
+        from .post.acceleration import SurfaceAcceleration
         from .system import StructuralModel
 
         start = time.perf_counter()
@@ -311,7 +284,7 @@ class GliderSweep:
             self.operators[name] = op.submatrix(self.active, self.active)
         load = self.structure.surface_load(names.DRIVE, self.force)
         self.load = self.coupled.structural_load(load) if self.coupled is not None else load
-        self.response = WingResponse(self.mesh, self.structure.facets(names.WING_FRONT))
+        self.response = SurfaceAcceleration(self.mesh, self.structure.facets(names.WING_FRONT))
         self.assembly_time_s = time.perf_counter() - assembly_start
         self.setup_time_s = time.perf_counter() - start
         self._mesh_time_s = mesh_time

@@ -1,5 +1,6 @@
 """Outputs: radiated sound power, pressure at field points and far away, VTU fields."""
 
+from .acceleration import SurfaceAcceleration
 from .field import (
     AIR_PRESSURE_REFERENCE,
     WATER_PRESSURE_REFERENCE,
@@ -12,6 +13,7 @@ from .power import closed_surface_power, prescribed_velocity_power, wet_surface_
 from .vtu import write_vtu
 
 __all__ = [
+    "SurfaceAcceleration",
     "AIR_PRESSURE_REFERENCE",
     "WATER_PRESSURE_REFERENCE",
     "closed_surface_power",
