@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike
-from skfem import Basis, ElementTetP2
+from skfem import Basis
 
 from ..system.acoustic import AcousticModel, robust_mapping
 from .power import normal_derivative
@@ -45,17 +45,20 @@ AIR_PRESSURE_REFERENCE = 2e-5
 
 
 def pressure_at(model: AcousticModel, p: np.ndarray, points: ArrayLike) -> np.ndarray:
-    """Pressure (Pa, complex) at ``points`` (3, n) in the fluid (P2 interpolation).
+    """Pressure (Pa, complex) at ``points`` (3, n) in the fluid (interpolated in
+    ``model.element``, P2 by default).
 
-    Located on a whole-mesh P2 basis (same numbering as ``model.basis``) with the
-    point-locating mapping of :func:`~vibroacoustic.system.acoustic.robust_mapping`;
+    Located on a whole-mesh basis of ``model.element`` (same numbering as
+    ``model.basis``) with the point-locating mapping of
+    :func:`~vibroacoustic.system.acoustic.robust_mapping`;
     scikit-fem's default inverse map fails on curved thin elements.
     """
     pts = np.asarray(points, dtype=float).reshape(3, -1)
-    basis = Basis(model.mesh, ElementTetP2(), intorder=1,
+    basis = Basis(model.mesh, model.element, intorder=1,
                   mapping=robust_mapping(model.mesh, strict=False))
     if basis.N != model.n_dofs:
-        raise ValueError(f"pressure numbering {model.n_dofs} != whole-mesh P2 {basis.N}")
+        raise ValueError(f"pressure numbering {model.n_dofs} != whole-mesh "
+                         f"P{model.element_order} {basis.N}")
     return np.asarray(basis.probes(pts) @ np.asarray(p)[:basis.N])
 
 

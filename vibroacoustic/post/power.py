@@ -16,7 +16,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-from skfem import ElementTetP2, FacetBasis
+from skfem import FacetBasis
 
 from ..system.acoustic import AcousticModel, robust_mapping
 from ..system.coupled import CoupledModel
@@ -32,7 +32,7 @@ def wet_surface_power(model: CoupledModel, x: np.ndarray, omega: float) -> float
     """
     u, p = model.split(np.asarray(x))
     ub = model.wet_surface_basis()
-    pb = FacetBasis(model.structure.mesh, ElementTetP2(), facets=model.wet_facets,
+    pb = FacetBasis(model.structure.mesh, model.acoustic.element, facets=model.wet_facets,
                     intorder=model.acoustic.intorder, mapping=robust_mapping(model.structure.mesh))
     uh = np.asarray(ub.interpolate(u[:ub.N]))  # (3, facets, points)
     ph = np.asarray(pb.interpolate(p[:pb.N]))
@@ -85,7 +85,7 @@ def normal_derivative(model: AcousticModel, p: np.ndarray, facets):
     p = np.asarray(p)
     sides = []
     for side in (0, 1):
-        fb = FacetBasis(mesh, ElementTetP2(), facets=facets, intorder=model.intorder,
+        fb = FacetBasis(mesh, model.element, facets=facets, intorder=model.intorder,
                         mapping=robust_mapping(mesh), side=side)
         if side == 1 and not np.all(model.element_mask[fb.tind]):
             break

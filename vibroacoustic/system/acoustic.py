@@ -157,7 +157,7 @@ def _pick(groups: dict[str, np.ndarray], wanted: Sequence[str], kind: str) -> np
 
 
 class AcousticModel:
-    """Helmholtz (P2) in a fluid, with a spherical PML and/or a Bayliss-Turkel boundary.
+    """Helmholtz (P2 by default, or P1) in a fluid, with a spherical PML and/or a Bayliss-Turkel boundary.
 
     Parameters
     ----------
@@ -189,12 +189,19 @@ class AcousticModel:
         1 or 2 (default) for that condition.
     intorder : int, optional
         Quadrature order (default 4).
+    element_order : int, optional
+        Pressure element: 2 (``ElementTetP2``, default) or 1 (``ElementTetP1``). See
+        ``benchmarks/bench_fluid_element_order.py`` for accuracy per cost.
 
     Attributes
     ----------
     basis : skfem.Basis
-        Scalar P2 on the fluid and PML elements; its global numbering is the pressure
+        Scalar ``element`` on the fluid and PML elements; its global numbering is the pressure
         numbering (``n_dofs``), of which ``dofs`` are unknowns.
+    element : skfem.Element
+        The scalar pressure element (``ElementTetP2()`` or ``ElementTetP1()``); every
+        pressure basis of this model (facet, coupling, post-processing) uses it.
+    element_order : int
     element_mask : ndarray of bool
         True for the fluid and PML elements.
     assembly_time_s : float
@@ -205,7 +212,8 @@ class AcousticModel:
                  centre: Sequence[float] = (0.0, 0.0, 0.0),
                  absorbing_boundary: str | None = None, abc_order: int = 2,
                  abc_radius: float | None = None, pml_outer: str | None = None,
-                 pml_termination_order: int = 2, intorder: int = 4) -> None:
+                 pml_termination_order: int = 2, intorder: int = 4,
+                 element_order: int = 2) -> None:
         if not isinstance(fluid, FluidMaterial):
             raise ValueError(f"fluid={fluid!r} is not allowed: must be a FluidMaterial")
         if not fluid_subdomains:
@@ -220,6 +228,9 @@ class AcousticModel:
                              "allowed: 1 or 2")
         if abc_order not in (1, 2):
             raise ValueError(f"abc_order={abc_order!r} is not allowed: 1 or 2")
+        if isinstance(element_order, bool) or element_order not in (1, 2):
+            raise ValueError(f"element_order={element_order!r} is not allowed: 1 (P1) or "
+                             "2 (P2)")
         if pml is not None and pml.sound_speed != fluid.sound_speed:
             raise ValueError(f"pml.sound_speed={pml.sound_speed!r} differs from the fluid's "
                              f"{fluid.sound_speed!r}")
@@ -229,6 +240,8 @@ class AcousticModel:
         self.pml = pml
         self.centre = np.asarray(centre, dtype=float).reshape(3)
         self.intorder = intorder
+        self.element_order = int(element_order)
+        self.element = ElementTetP2() if element_order == 2 else ElementTetP1()
         self.fluid_elements = _pick(volumes, fluid_subdomains, "fluid subdomain(s)")
         self.pml_elements = _pick(volumes, pml_subdomains, "PML subdomain(s)")
         if np.intersect1d(self.fluid_elements, self.pml_elements).size:
@@ -236,7 +249,7 @@ class AcousticModel:
         self.elements = np.union1d(self.fluid_elements, self.pml_elements)
         self.element_mask = np.zeros(mesh.nelements, dtype=bool)
         self.element_mask[self.elements] = True
-        self.basis = Basis(mesh, ElementTetP2(), intorder=intorder, elements=self.elements)
+        self.basis = Basis(mesh, self.element, intorder=intorder, elements=self.elements)
         self.n_dofs = self.basis.N
         self.dofs = np.unique(self.basis.element_dofs)
         self.absorbing_boundary = absorbing_boundary
@@ -245,7 +258,7 @@ class AcousticModel:
 
         start = time.perf_counter()
         c2 = fluid.sound_speed ** 2
-        fb = Basis(mesh, ElementTetP2(), intorder=intorder, elements=self.fluid_elements)
+        fb = Basis(mesh, self.element, intorder=intorder, elements=self.fluid_elements)
         stiffness = helmholtz_stiffness_form.assemble(fb)
         mass = helmholtz_mass_form.assemble(fb) / c2
         terms: list[tuple[Coefficient, sp.spmatrix]] = []
@@ -269,7 +282,7 @@ class AcousticModel:
     def _assemble_pml(self, pml: PMLProfile, c2: float
                       ) -> tuple[list[tuple[Coefficient, sp.spmatrix]], sp.spmatrix, sp.spmatrix]:
         mesh, elems, order = self.mesh, self.pml_elements, self.intorder
-        p2 = Basis(mesh, ElementTetP2(), intorder=order, elements=elems)
+        p2 = Basis(mesh, self.element, intorder=order, elements=elems)
         p1 = Basis(mesh, ElementTetP1(), intorder=order, elements=elems)
         nodal_r = np.linalg.norm(p1.doflocs - self.centre[:, None], axis=0)
         r_h = np.asarray(p1.interpolate(nodal_r))  # (elements, points): linear interpolant
@@ -304,7 +317,7 @@ class AcousticModel:
                 raise ValueError(f"PML sub-layer {j} (r in [{pml.sublayer_edges[j]:.4g}, "
                                  f"{pml.sublayer_edges[j + 1]:.4g}] m) has no elements: is the "
                                  "PML profile's inner_radius/thickness that of the mesh?")
-            sub = Basis(mesh, ElementTetP2(), intorder=order, elements=elems[sel])
+            sub = Basis(mesh, self.element, intorder=order, elements=elems[sel])
             rw = tau[sel]
             kw = {"rhat": rhat[:, sel]}
             one = np.ones_like(rw)
@@ -395,14 +408,14 @@ class AcousticModel:
         return facets
 
     def facet_basis(self, boundary: str, intorder: int | None = None) -> FacetBasis:
-        """P2 facet basis on ``boundary`` with traces from the fluid side; ``w.n`` points
+        """Pressure (``element``) facet basis on ``boundary`` with traces from the fluid side; ``w.n`` points
         out of the fluid (into the structure on a wet surface, outward on the outer
         boundary). On a surface with fluid on both sides the side is that of the facet's
         first fluid element."""
         facets = self.facets(boundary)
         ori = np.where(self.element_mask[self.mesh.f2t[0, facets]], 0, 1)
         oriented = OrientedBoundary(np.asarray(facets, dtype=np.int32), ori)
-        return FacetBasis(self.mesh, ElementTetP2(), facets=oriented,
+        return FacetBasis(self.mesh, self.element, facets=oriented,
                           mapping=robust_mapping(self.mesh),
                           intorder=self.intorder if intorder is None else intorder)
 

@@ -97,7 +97,7 @@ class CoupledModel:
         self.wet_facets = OrientedBoundary(facets.astype(np.int32), np.where(s0, 0, 1))
         start = time.perf_counter()
         ub = self.wet_surface_basis()
-        pb = FacetBasis(mesh, ElementTetP2(), facets=self.wet_facets, intorder=acoustic.intorder,
+        pb = FacetBasis(mesh, acoustic.element, facets=self.wet_facets, intorder=acoustic.intorder,
                         mapping=robust_mapping(mesh))
         kas_u = wet_surface_coupling_form.assemble(pb, ub).tocsr()  # (N_u, N_p)
         self.n_u = structure.n_dofs
