@@ -225,14 +225,22 @@ def _table(parent: Mapping[str, Any], key: str, path: str, required: bool = Fals
     return value
 
 
-def _number(table: Mapping[str, Any], key: str, path: str, rule: str = "positive",
-            default: Any = _REQUIRED) -> Any:
+def _lookup(table: Mapping[str, Any], key: str, path: str, default: Any
+            ) -> tuple[str, Any, bool]:
+    """``(key path, value, found)``; a missing key without a default is an error."""
     full = _join(path, key)
     if key not in table:
         if default is _REQUIRED:
             raise CaseError(f"{full}: required key is missing")
-        return default
-    value = table[key]
+        return full, default, False
+    return full, table[key], True
+
+
+def _number(table: Mapping[str, Any], key: str, path: str, rule: str = "positive",
+            default: Any = _REQUIRED) -> Any:
+    full, value, found = _lookup(table, key, path, default)
+    if not found:
+        return value
     try:
         if rule == "positive":
             return check.positive(full, value)
@@ -247,12 +255,9 @@ def _number(table: Mapping[str, Any], key: str, path: str, rule: str = "positive
 
 def _integer(table: Mapping[str, Any], key: str, path: str, allowed: Sequence[int] | None = None,
              minimum: int = 1, default: Any = _REQUIRED) -> Any:
-    full = _join(path, key)
-    if key not in table:
-        if default is _REQUIRED:
-            raise CaseError(f"{full}: required key is missing")
-        return default
-    value = table[key]
+    full, value, found = _lookup(table, key, path, default)
+    if not found:
+        return value
     if isinstance(value, bool) or not isinstance(value, int):
         raise CaseError(f"{full}={value!r} is not allowed: must be an integer")
     if allowed is not None and value not in allowed:
@@ -264,12 +269,9 @@ def _integer(table: Mapping[str, Any], key: str, path: str, allowed: Sequence[in
 
 def _string(table: Mapping[str, Any], key: str, path: str, allowed: Sequence[str] | None = None,
             default: Any = _REQUIRED) -> Any:
-    full = _join(path, key)
-    if key not in table:
-        if default is _REQUIRED:
-            raise CaseError(f"{full}: required key is missing")
-        return default
-    value = table[key]
+    full, value, found = _lookup(table, key, path, default)
+    if not found:
+        return value
     if not isinstance(value, str) or not value:
         raise CaseError(f"{full}={value!r} is not allowed: must be a non-empty string")
     if allowed is not None and value not in allowed:
@@ -279,12 +281,9 @@ def _string(table: Mapping[str, Any], key: str, path: str, allowed: Sequence[str
 
 def _names(table: Mapping[str, Any], key: str, path: str, default: Any = _REQUIRED
            ) -> tuple[str, ...]:
-    full = _join(path, key)
-    if key not in table:
-        if default is _REQUIRED:
-            raise CaseError(f"{full}: required key is missing")
-        return default
-    value = table[key]
+    full, value, found = _lookup(table, key, path, default)
+    if not found:
+        return value
     if isinstance(value, str):
         value = [value]
     if (not isinstance(value, list) or not value
@@ -298,12 +297,9 @@ def _names(table: Mapping[str, Any], key: str, path: str, default: Any = _REQUIR
 
 def _vector(table: Mapping[str, Any], key: str, path: str, default: Any = _REQUIRED
             ) -> tuple[float, float, float]:
-    full = _join(path, key)
-    if key not in table:
-        if default is _REQUIRED:
-            raise CaseError(f"{full}: required key is missing")
-        return default
-    value = table[key]
+    full, value, found = _lookup(table, key, path, default)
+    if not found:
+        return value
     if not isinstance(value, list) or len(value) != 3:
         raise CaseError(f"{full}={value!r} is not allowed: must be a list of 3 numbers")
     out = []
