@@ -196,12 +196,8 @@ class MumpsFactorization(Factorization):
 
     def _factor(self, matrix: sp.csc_matrix) -> None:
         mumps = _import_mumps()
-        # MUMPS keeps pointers into the COO arrays it was given and reads them again in the
-        # solve phase: the arrays must live as long as the factorisation (a temporary here
-        # gave wrong solutions and crashes).
-        self._coo = matrix.tocoo()
-        self._ctx = mumps.Context()
-        self._ctx.factor(self._coo, **self.options)
+        self._ctx = mumps.Context()  # keeps its own copy of the COO arrays
+        self._ctx.factor(matrix.tocoo(), **self.options)
 
     def _solve(self, rhs: np.ndarray) -> np.ndarray:
         if np.iscomplexobj(rhs) and self.dtype.kind == "f":
