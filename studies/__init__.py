@@ -25,12 +25,20 @@ STUDIES: dict[str, str] = {
     "fig10": "lumped model: two stage, structure stiffnesses kA, kB, kC varied (Fig. 10)",
     "fig12": "O-ring (first stage) dynamic stiffness vs hardness, thickness, width (Fig. 12)",
     "fig13": "C-ring (second stage) dynamic stiffness vs hardness, thickness, width (Fig. 13)",
+    "fig15": "wing acceleration of the glider, in vacuo (the paper's 'in air') and in water "
+             "(Fig. 15)",
+    "fig16": "radiated sound power level of the glider in water (Fig. 16)",
+    "fig17": "insertion loss of single- and two-stage isolation, in vacuo and in water "
+             "(Fig. 17)",
+    "air_vs_water": "wing acceleration and radiated sound power with air and water as the "
+                    "surrounding fluid (beyond the paper)",
 }
 
 #: Names that run several studies.
 GROUPS: dict[str, tuple[str, ...]] = {
     "lumped": ("fig06", "fig07", "fig08", "fig09", "fig10"),
     "rings": ("fig12", "fig13"),
+    "glider": ("fig15", "fig16", "fig17", "air_vs_water"),
 }
 
 #: The study the README's first command runs.

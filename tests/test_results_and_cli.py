@@ -152,3 +152,29 @@ def test_cli_mesh_command_writes_msh_and_png(tmp_path, monkeypatch):
     png = tmp_path / "out" / "ring1_coarse.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert (tmp_path / "out" / "ring1_coarse.msh").stat().st_size > 1000
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--freq-min", "500", "--freq-max", "100", "--freq-count", "3"],
+     "freq_min=500.0 is not allowed: must be below freq_max=100.0"),
+    (["--freq-min", "0", "--freq-max", "100", "--freq-count", "3"],
+     "freq_min=0.0 is not allowed: must be a finite number > 0"),
+    (["--freq-min", "10", "--freq-max", "100"], "go together"),
+    (["--freq-min", "10", "--freq-max", "100", "--freq-count", "0"],
+     "freq_count=0 is not allowed"),
+])
+def test_cli_frequency_options_are_checked(argv, message, capsys):
+    assert main(["study", "fig15", *argv]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_glider_study_writes_named_columns(tmp_path, monkeypatch):
+    """fig17 on two frequencies, coarse mesh, in vacuo and in water: columns
+    <configuration>_<medium> of the insertion loss (the physics is tested in
+    tests/test_glider_sweep.py)."""
+    monkeypatch.setenv("VIBROACOUSTIC_MESH_CACHE", str(tmp_path / "cache"))
+    assert main(["-q", "study", "fig17", "--out", str(tmp_path), "--freq-min", "300",
+                 "--freq-max", "600", "--freq-count", "2"]) == 0
+    header = (tmp_path / "fig17" / "fig17b.csv").read_text().splitlines()[0]
+    assert header == "freq_hz,single_stage_water,two_stage_water"
+    assert (tmp_path / "fig17" / "fig17a.png").stat().st_size > 1000

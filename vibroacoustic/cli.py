@@ -42,6 +42,12 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument("--no-plots", action="store_true", help="write CSV and metadata only")
     study.add_argument("--mesh", choices=("coarse", "reference", "fine"), default=None,
                        help="mesh preset of finite-element studies (default: the study's)")
+    study.add_argument("--freq-min", type=float, default=None, metavar="HZ",
+                       help="lowest frequency, Hz (with --freq-max and --freq-count)")
+    study.add_argument("--freq-max", type=float, default=None, metavar="HZ",
+                       help="highest frequency, Hz")
+    study.add_argument("--freq-count", type=int, default=None, metavar="N",
+                       help="number of equally spaced frequencies")
 
     mesh = sub.add_parser("mesh", help="build a glider or ring mesh and render it to PNG",
                           description="Build (or take from the cache) a mesh of the default "
@@ -89,6 +95,27 @@ def _configure_logging(verbose: bool, quiet: bool) -> None:
         logging.getLogger(name).setLevel(level)
 
 
+def _frequency_option(args: argparse.Namespace):
+    """``numpy.linspace(freq_min, freq_max, freq_count)`` from the --freq-* options, or None."""
+    given = [args.freq_min, args.freq_max, args.freq_count]
+    if all(v is None for v in given):
+        return None
+    if any(v is None for v in given):
+        raise ValueError("--freq-min, --freq-max and --freq-count go together")
+    import numpy as np
+
+    from . import _validate as check
+
+    low = check.positive("freq_min", args.freq_min)
+    high = check.positive("freq_max", args.freq_max)
+    if low >= high:
+        raise ValueError(f"freq_min={low!r} is not allowed: must be below freq_max={high!r}")
+    if args.freq_count < 1 or args.freq_count > 100_000:
+        raise ValueError(f"freq_count={args.freq_count!r} is not allowed: must be in "
+                         "[1, 100000]")
+    return np.linspace(low, high, args.freq_count)
+
+
 def _run_studies(args: argparse.Namespace) -> int:
     import studies
     from tqdm import tqdm
@@ -111,17 +138,25 @@ def _run_studies(args: argparse.Namespace) -> int:
     except ValueError as err:
         print(f"vibroacoustic study: {err}", file=sys.stderr)
         return 2
+    try:
+        freq_hz = _frequency_option(args)
+    except ValueError as err:
+        print(f"vibroacoustic study: {err}", file=sys.stderr)
+        return 2
     with logging_redirect_tqdm():
         for name in tqdm(names, desc="studies", unit="study", disable=len(names) < 2):
             start = time.perf_counter()
             module = studies.load(name)
-            options = {}
-            if args.mesh is not None:
-                if "mesh" not in inspect.signature(module.run).parameters:
-                    print(f"vibroacoustic study: {name} takes no --mesh (it has no mesh)",
-                          file=sys.stderr)
+            accepted = inspect.signature(module.run).parameters
+            options: dict = {}
+            for key, value, flag in (("mesh", args.mesh, "--mesh"),
+                                     ("freq_hz", freq_hz, "--freq-*")):
+                if value is None:
+                    continue
+                if key not in accepted:
+                    print(f"vibroacoustic study: {name} takes no {flag}", file=sys.stderr)
                     return 2
-                options["mesh"] = args.mesh
+                options[key] = value
             result = module.run(**options)
             result.metadata["wall_time_s"] = round(time.perf_counter() - start, 3)
             paths = write_study(result, args.out, plots=not args.no_plots)
