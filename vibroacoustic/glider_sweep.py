@@ -63,6 +63,7 @@ from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
+from tqdm import tqdm
 
 from . import _validate as check
 from .conventions import (
@@ -350,7 +351,6 @@ class GliderSweep:
         if self.acoustic is not None:  # warns (naming the number) below 3 P2 elements/wavelength
             resolution = float(self.acoustic.check_resolution(freqs))
         run_start = time.perf_counter()
-        level = logging.INFO if progress else logging.DEBUG
         n_f = freqs.size
         accel = {c: np.zeros(n_f) for c in chosen}
         vector = {c: np.zeros((n_f, 3), complex) for c in chosen}
@@ -358,7 +358,9 @@ class GliderSweep:
         factor_times: dict[str, list[float]] = {c: [] for c in chosen}
         solver_meta: dict[str, Any] = {}
         n = self.load.size
-        for i, freq in enumerate(freqs):
+        steps = tqdm(enumerate(freqs), total=freqs.size, desc=f"glider {self.medium}",
+                     unit="f", disable=not progress, leave=False)
+        for i, freq in steps:
             omega = float(angular_frequency(freq))
             for name in chosen:
                 t0 = time.perf_counter()
@@ -370,10 +372,10 @@ class GliderSweep:
                 vector[name][i], accel[name][i] = self.response(x, omega)
                 if self.coupled is not None:
                     power[name][i] = wet_surface_power(self.coupled, x, omega)
-                logger.log(level, "%s %s %g Hz: |a| = %.4g m/s^2%s (%.2f s)", self.medium,
-                           name, freq, accel[name][i],
-                           f", W = {power[name][i]:.4g} W" if power else "",
-                           time.perf_counter() - t0)
+                logger.debug("%s %s %g Hz: |a| = %.4g m/s^2%s (%.2f s)", self.medium,
+                             name, freq, accel[name][i],
+                             f", W = {power[name][i]:.4g} W" if power else "",
+                             time.perf_counter() - t0)
         wall = time.perf_counter() - run_start
         metadata = self.metadata()
         metadata["frequencies_hz"] = freqs.tolist()
