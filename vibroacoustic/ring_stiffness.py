@@ -36,7 +36,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 from skfem.mesh import Mesh
-from tqdm import tqdm
 
 from . import _validate as check
 from .materials import SolidMaterial
