@@ -9,15 +9,9 @@ fluid the P2 Helmholtz model with a spherical PML
 
 The three configurations differ only in the materials of ``ring1`` and ``ring2``
 (:func:`geometry.glider.material_map`), which enter the assembled subdomain matrices as
-scalars. So everything is assembled once; per configuration the operator is
-
-.. math::
-
-    A_c(\omega) = A_0(\omega) + \begin{bmatrix} (K_c - K_0) - \omega^2 (M_c - M_0) & 0 \\
-    0 & 0 \end{bmatrix},
-
-``A_0`` the operator of the first configuration (the coupled one of Eq. 21 with a
-fluid, ``K - omega^2 M`` in vacuo) and ``K_c, M_c`` the structure's stiffness and mass
+scalars. So everything is assembled once; per configuration the operator is the coupled
+one of Eq. (21) with a fluid (``K_c - omega^2 M_c`` in vacuo) built from the same stored
+matrices with that configuration's scalars, ``K_c, M_c`` the structure's stiffness and mass
 for configuration ``c`` (the differences live on the ring blocks only). Per frequency
 the sweep evaluates ``A_c(omega)`` (a weighted sum of stored arrays), factorises it and
 solves: no finite-element assembly in the frequency loop.
@@ -62,7 +56,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import scipy.sparse as sp
 from tqdm import tqdm
 
 from . import _validate as check
@@ -74,7 +67,7 @@ from .conventions import (
 )
 from .materials import AIR, WATER, FluidMaterial, SolidMaterial
 from .solve.direct import factorize
-from .system.affine import MINUS_OMEGA_SQUARED, ONE, AffineOperator
+from .system.affine import AffineOperator
 
 __all__ = ["GliderSweep", "GliderSweepResult", "CONFIGURATIONS", "MEDIA"]
 
@@ -270,19 +263,14 @@ class GliderSweep:
         self.acoustic = self.coupled = self.pml = None
         if self.fluid_domain is not None:
             self._build_fluid(names, pml_absorption, pml_sublayers)
-        base = self.coupled.operator() if self.coupled is not None else self.structure.operator()
-        n = base.shape[0]
         self.active = self.coupled.dofs if self.coupled is not None else self.structure.dofs
-        self.operators: dict[str, AffineOperator] = {}
-        k0, m0 = self.structure.stiffness(), self.structure.mass()
-        for name in self.configurations:
-            op = base
-            if name != self.configurations[0]:
-                dk = self.structure.stiffness(self.materials[name]) - k0
-                dm = self.structure.mass(self.materials[name]) - m0
-                op = base + AffineOperator([(ONE, _embed(dk, n)),
-                                            (MINUS_OMEGA_SQUARED, _embed(dm, n))])
-            self.operators[name] = op.submatrix(self.active, self.active)
+        model = self.coupled if self.coupled is not None else self.structure
+        # Each configuration's operator re-uses every assembled matrix: only the ring
+        # materials' scalars differ.
+        self.operators: dict[str, AffineOperator] = {
+            name: model.operator(self.materials[name]).submatrix(self.active, self.active)
+            for name in self.configurations
+        }
         load = self.structure.surface_load(names.DRIVE, self.force)
         self.load = self.coupled.structural_load(load) if self.coupled is not None else load
         self.response = SurfaceAcceleration(self.mesh, self.structure.facets(names.WING_FRONT))
@@ -330,7 +318,7 @@ class GliderSweep:
         frequencies_hz : sequence of float
             Frequencies, Hz (each > 0; the structure is free, so ``f = 0`` is singular).
         progress : bool, optional
-            Log each frequency at INFO level (else DEBUG).
+            Show a progress bar over the frequencies.
         configurations : sequence of str, optional
             A subset of the sweep's configurations (default all of them).
 
@@ -429,11 +417,3 @@ class GliderSweep:
             "versions": package_versions(),
         }
 
-
-def _embed(matrix: sp.spmatrix, n: int) -> sp.csr_matrix:
-    """A structural ``(n_u, n_u)`` matrix placed in the top-left of an ``(n, n)`` one."""
-    m = sp.csr_matrix(matrix)
-    if m.shape[0] == n:
-        return m
-    pad = n - m.shape[0]
-    return sp.block_diag([m, sp.csr_matrix((pad, pad))], format="csr")

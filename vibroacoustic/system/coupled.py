@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Mapping
 
 import numpy as np
 import scipy.sparse as sp
@@ -35,6 +36,7 @@ from skfem import ElementTetP2, ElementVector, FacetBasis
 from skfem.generic_utils import OrientedBoundary
 
 from ..physics.coupling import pressure_traction_form, wet_surface_coupling_form
+from ..materials import SolidMaterial
 from .acoustic import AcousticModel, AffineLoad, robust_mapping
 from .affine import MINUS_OMEGA_SQUARED, ONE, AffineOperator, Coefficient
 from .structure import StructuralModel
@@ -115,16 +117,20 @@ class CoupledModel:
                           facets=self.wet_facets, intorder=self.acoustic.intorder,
                           mapping=robust_mapping(self.structure.mesh))
 
-    def blocks(self) -> dict[str, sp.spmatrix]:
+    def blocks(self, materials: Mapping[str, SolidMaterial] | None = None
+               ) -> dict[str, sp.spmatrix]:
         """The named blocks of Eq. (21): ``Ks, Ms, Kas, Mas`` (the fluid terms are
-        ``acoustic.terms``)."""
-        return {"Ks": self.structure.stiffness(), "Ms": self.structure.mass(),
+        ``acoustic.terms``). ``materials`` overrides structural subdomains' materials, as
+        in :meth:`StructuralModel.stiffness`, without re-assembly."""
+        return {"Ks": self.structure.stiffness(materials), "Ms": self.structure.mass(materials),
                 "Kas": self.coupling,
                 "Mas": -self.acoustic.fluid.density * self.coupling.T.tocsr()}
 
-    def operator(self) -> AffineOperator:
-        """``A(omega)`` over ``[u; p]``, unsymmetric as in Eq. (21)."""
-        b = self.blocks()
+    def operator(self, materials: Mapping[str, SolidMaterial] | None = None
+                 ) -> AffineOperator:
+        """``A(omega)`` over ``[u; p]``, unsymmetric as in Eq. (21); ``materials`` as in
+        :meth:`blocks`."""
+        b = self.blocks(materials)
         n_u, n_p = self.n_u, self.acoustic.n_dofs
         zu, zp = sp.csr_matrix((n_u, n_u)), sp.csr_matrix((n_p, n_p))
         zup, zpu = sp.csr_matrix((n_u, n_p)), sp.csr_matrix((n_p, n_u))
