@@ -15,13 +15,16 @@ power is not positive (the near-field error of a coarse mesh at low ``ka``).
 from __future__ import annotations
 
 import logging
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from geometry.sizing import MeshSizing, fluid_element_size, sizing_preset
 from vibroacoustic.conventions import acceleration_level_db, insertion_loss_db
 from vibroacoustic.glider_sweep import GliderSweep, GliderSweepResult
+from vibroacoustic.materials import AIR, WATER
 from vibroacoustic.results import Panel
 
 __all__ = [
@@ -29,6 +32,7 @@ __all__ = [
     "SNAPSHOTS_HZ",
     "CONFIGURATIONS",
     "ISOLATED",
+    "medium_sizing",
     "run_media",
     "acceleration_panel",
     "power_panel",
@@ -52,34 +56,94 @@ CONFIGURATIONS = ("none", "single_stage", "two_stage")
 ISOLATED = ("single_stage", "two_stage")
 
 
+def medium_sizing(medium: str, mesh: str) -> MeshSizing:
+    """The mesh sizing of a medium's sweep: the preset, except that air is never meshed
+    finer than water.
+
+    The presets size the fluid from the medium's own wavelength, ``c / (f_max n_f)``:
+    on ``reference`` that is 3.4 cm in air against 15 cm in water, an air model some 85
+    times larger than the water one (far beyond 2 cores). Air's fluid elements are
+    therefore made as large as water's (``n_f`` scaled by ``c_air / c_water``), and the
+    air curves stop at the mesh's resolved frequency (about ``f_max c_air / c_water`` =
+    457 Hz). On ``coarse`` both media already hit ``fluid_max_size`` (0.14 m): nothing
+    changes.
+    """
+    sizing = sizing_preset(mesh)
+    if medium == "air" and fluid_element_size(AIR, sizing) < fluid_element_size(WATER, sizing):
+        ratio = AIR.sound_speed / WATER.sound_speed
+        sizing = sizing.with_(
+            fluid_elements_per_wavelength=sizing.fluid_elements_per_wavelength * ratio)
+    return sizing
+
+
 def run_media(media: Sequence[str], mesh: str, freq_hz: Sequence[float], *,
               fields_dir: str | Path | None = None,
-              snapshots_hz: Sequence[float] = SNAPSHOTS_HZ) -> dict[str, GliderSweepResult]:
+              snapshots_hz: Sequence[float] = SNAPSHOTS_HZ,
+              sweep_options: Mapping[str, Any] | None = None) -> dict[str, GliderSweepResult]:
     """One sweep per medium, all three configurations each.
+
+    A fluid is swept only at the frequencies its mesh resolves
+    (:attr:`~vibroacoustic.glider_sweep.GliderSweep.resolved_frequency_hz`); its result
+    is ``nan`` above them, and snapshots above them are not written.
 
     Parameters
     ----------
     media : sequence of str
         Media of :data:`vibroacoustic.glider_sweep.MEDIA`.
     mesh : str
-        Mesh preset.
+        Mesh preset (the sizing per medium is :func:`medium_sizing`).
     freq_hz : sequence of float
         Frequencies, Hz.
     fields_dir : path-like, optional
         Write VTU snapshots at ``snapshots_hz`` there (none if ``None``).
     snapshots_hz : sequence of float, optional
         Snapshot frequencies, Hz.
+    sweep_options : mapping, optional
+        Keyword arguments of :meth:`~vibroacoustic.glider_sweep.GliderSweep.run`
+        (``checkpoint_dir``, ``scheduler``, ``n_workers``, ``method``, ``tol``).
     """
     freq = np.asarray(freq_hz, dtype=float)
+    options = dict(sweep_options or {})
+    reserved = sorted(set(options) & {"frequencies_hz", "configurations", "snapshots_hz",
+                                      "snapshot_dir", "progress"})
+    if reserved:
+        raise ValueError(f"sweep_options {reserved} are not allowed: the study sets them")
     out = {}
     for medium in media:
         logger.info("glider sweep: %s, %s mesh, %d frequencies", medium, mesh, freq.size)
-        sweep = GliderSweep(CONFIGURATIONS, medium=medium, sizing=mesh)
-        if fields_dir is None:
-            out[medium] = sweep.run(freq)
-        else:
-            out[medium] = sweep.run(freq, snapshots_hz=snapshots_hz, snapshot_dir=fields_dir)
+        sweep = GliderSweep(CONFIGURATIONS, medium=medium, sizing=medium_sizing(medium, mesh))
+        limit = sweep.resolved_frequency_hz
+        keep = np.ones(freq.size, bool) if limit is None else freq <= limit
+        if not keep.all():
+            logger.info("%s: %d of %d frequencies above the resolved %.0f Hz are not swept",
+                        medium, int((~keep).sum()), freq.size, limit)
+        if not keep.any():
+            raise ValueError(f"freq_hz from {freq.min():g} Hz is not allowed for {medium} on "
+                             f"the {mesh} mesh: it resolves {medium} only up to {limit:.0f} Hz")
+        snaps = None
+        if fields_dir is not None:
+            snaps = [f for f in snapshots_hz if limit is None or f <= limit] or None
+        result = sweep.run(freq[keep], snapshots_hz=snaps,
+                           snapshot_dir=None if snaps is None else fields_dir, **options)
+        out[medium] = result if keep.all() else _padded(result, freq, keep)
     return out
+
+
+def _padded(result: GliderSweepResult, freq: np.ndarray, keep: np.ndarray
+            ) -> GliderSweepResult:
+    """``result`` (swept at ``freq[keep]``) on the whole grid ``freq``, ``nan`` elsewhere."""
+    def spread(values: np.ndarray) -> np.ndarray:
+        full = np.full((freq.size,) + values.shape[1:], np.nan, dtype=values.dtype)
+        full[keep] = values
+        return full
+
+    metadata = dict(result.metadata)
+    metadata["frequencies_swept_hz"] = metadata.pop("frequencies_hz")
+    metadata["frequencies_hz"] = freq.tolist()
+    return GliderSweepResult(result.medium, freq,
+                             {c: spread(v) for c, v in result.accel.items()},
+                             {c: spread(v) for c, v in result.accel_vector.items()},
+                             {c: spread(v) for c, v in result.power.items()}, metadata)
 
 
 def _resolved(result: GliderSweepResult, values: np.ndarray) -> np.ndarray:

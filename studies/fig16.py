@@ -7,8 +7,9 @@ the resolution limit.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 from vibroacoustic.results import StudyResult
 
@@ -23,7 +24,8 @@ MEDIA = ("water",)
 
 def run(mesh: str = "coarse", freq_hz: Sequence[float] = FREQ_HZ,
         fields_dir: str | Path | None = None,
-        snapshots_hz: Sequence[float] = SNAPSHOTS_HZ) -> StudyResult:
+        snapshots_hz: Sequence[float] = SNAPSHOTS_HZ,
+        sweep_options: Mapping[str, Any] | None = None) -> StudyResult:
     """Sweep the glider in water and return the panel.
 
     Parameters
@@ -36,7 +38,11 @@ def run(mesh: str = "coarse", freq_hz: Sequence[float] = FREQ_HZ,
         Folder for VTU field snapshots (none written if ``None``).
     snapshots_hz : sequence of float
         Snapshot frequencies, Hz (the nearest sweep frequency is used).
+    sweep_options : mapping, optional
+        Passed to :meth:`vibroacoustic.glider_sweep.GliderSweep.run` (``checkpoint_dir``,
+        ``scheduler``, ``n_workers``, ``method``, ``tol``).
     """
-    results = run_media(MEDIA, mesh, freq_hz, fields_dir=fields_dir, snapshots_hz=snapshots_hz)
+    results = run_media(MEDIA, mesh, freq_hz, fields_dir=fields_dir, snapshots_hz=snapshots_hz,
+                        sweep_options=sweep_options)
     panels = (power_panel("fig16", "Fig. 16: sound power level in water", results),)
     return StudyResult(NAME, panels, metadata(results, mesh, fields_dir=fields_dir))

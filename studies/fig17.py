@@ -9,8 +9,9 @@ snapshots and the resolution limit.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 from vibroacoustic.results import StudyResult
 
@@ -27,7 +28,8 @@ MEDIA = ("vacuum", "water")
 
 def run(mesh: str = "coarse", freq_hz: Sequence[float] = FREQ_HZ,
         fields_dir: str | Path | None = None,
-        snapshots_hz: Sequence[float] = SNAPSHOTS_HZ) -> StudyResult:
+        snapshots_hz: Sequence[float] = SNAPSHOTS_HZ,
+        sweep_options: Mapping[str, Any] | None = None) -> StudyResult:
     """Sweep the glider in vacuum and water and return the panels.
 
     Parameters
@@ -40,8 +42,12 @@ def run(mesh: str = "coarse", freq_hz: Sequence[float] = FREQ_HZ,
         Folder for VTU field snapshots (none written if ``None``).
     snapshots_hz : sequence of float
         Snapshot frequencies, Hz (the nearest sweep frequency is used).
+    sweep_options : mapping, optional
+        Passed to :meth:`vibroacoustic.glider_sweep.GliderSweep.run` (``checkpoint_dir``,
+        ``scheduler``, ``n_workers``, ``method``, ``tol``).
     """
-    results = run_media(MEDIA, mesh, freq_hz, fields_dir=fields_dir, snapshots_hz=snapshots_hz)
+    results = run_media(MEDIA, mesh, freq_hz, fields_dir=fields_dir, snapshots_hz=snapshots_hz,
+                        sweep_options=sweep_options)
     lumped = lumped_glider()
     freq = results["vacuum"].freq_hz
     panels = (

@@ -51,6 +51,20 @@ def build_parser() -> argparse.ArgumentParser:
                        help="highest frequency, Hz")
     study.add_argument("--freq-count", type=int, default=None, metavar="N",
                        help="number of equally spaced frequencies")
+    study.add_argument("--checkpoint", type=Path, default=None, metavar="DIR",
+                       help="glider studies: checkpoint folder of the reduced sweeps "
+                       "(default: DIR/checkpoints of --out); a killed study run again "
+                       "continues, and studies sharing a medium reuse its sweep")
+    study.add_argument("--no-checkpoint", action="store_true",
+                       help="glider studies: keep no checkpoints")
+    study.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="glider studies: run the configurations on the Dask cluster at "
+                       "ADDRESS (e.g. tcp://10.0.0.5:8786); checkpoints and fields must be "
+                       "on a file system the workers share")
+    study.add_argument("--workers", type=int, default=None, metavar="N",
+                       help="glider studies: run the configurations on a local cluster of N "
+                       "processes (each holds its own factorisation: about 11 GB peak on "
+                       "the reference mesh in vacuo)")
 
     mesh = sub.add_parser("mesh", help="build a glider or ring mesh and render it to PNG",
                           description="Build (or take from the cache) a mesh of the default "
@@ -119,6 +133,29 @@ def _frequency_option(args: argparse.Namespace):
     return np.linspace(low, high, args.freq_count)
 
 
+def _sweep_options(args: argparse.Namespace) -> dict:
+    """Keyword arguments of ``GliderSweep.run`` from --checkpoint, --scheduler, --workers."""
+    options: dict = {}
+    if not args.no_checkpoint:
+        options["checkpoint_dir"] = (args.checkpoint if args.checkpoint is not None
+                                     else args.out / "checkpoints")
+    if args.scheduler is not None:
+        options["scheduler"] = args.scheduler
+    if args.workers is not None:
+        options["n_workers"] = args.workers
+    return options
+
+
+def _check_parallel_options(args: argparse.Namespace) -> None:
+    if args.no_checkpoint and args.checkpoint is not None:
+        raise ValueError("--checkpoint and --no-checkpoint are not allowed together")
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"workers={args.workers!r} is not allowed: must be >= 1")
+    if args.workers is not None and args.scheduler is not None:
+        raise ValueError("--workers is not allowed with --scheduler: the cluster at "
+                         f"{args.scheduler!r} has its own workers")
+
+
 def _run_studies(args: argparse.Namespace) -> int:
     import studies
     from tqdm import tqdm
@@ -143,6 +180,7 @@ def _run_studies(args: argparse.Namespace) -> int:
         return 2
     try:
         freq_hz = _frequency_option(args)
+        _check_parallel_options(args)
     except ValueError as err:
         print(f"vibroacoustic study: {err}", file=sys.stderr)
         return 2
@@ -162,6 +200,12 @@ def _run_studies(args: argparse.Namespace) -> int:
                 options[key] = value
             if "fields_dir" in accepted and not args.no_fields:
                 options["fields_dir"] = args.out / name / "fields"
+            if "sweep_options" in accepted:
+                options["sweep_options"] = _sweep_options(args)
+            elif args.scheduler is not None or args.workers is not None:
+                print(f"vibroacoustic study: {name} takes no --scheduler/--workers",
+                      file=sys.stderr)
+                return 2
             result = module.run(**options)
             result.metadata["wall_time_s"] = round(time.perf_counter() - start, 3)
             paths = write_study(result, args.out, plots=not args.no_plots)

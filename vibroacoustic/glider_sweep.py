@@ -77,6 +77,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import functools
 import logging
 import os
 import tempfile
@@ -118,8 +119,11 @@ CONFIGURATIONS: tuple[str, ...] = ("none", "single_stage", "two_stage")
 #: Media: ``vacuum`` is the paper's "in air" (no fluid loading); ``air`` and ``water``
 #: are fluids around the glider.
 MEDIA: dict[str, FluidMaterial | None] = {"vacuum": None, "water": WATER, "air": AIR}
-#: ``run(method="auto")`` uses the reduced-order sweep above this many frequencies.
-REDUCED_ABOVE = 12
+#: ``run(method="auto")`` uses the reduced-order sweep above this many frequencies: a
+#: reduced sweep costs one factorisation and 20 solves per expansion point and needs 1-3
+#: points on a sub-band (``docs/reduced_sweep.md``), about 2-6 factorisations; a direct
+#: sweep costs one factorisation per frequency.
+REDUCED_ABOVE = 6
 #: The configuration insertion loss is measured against.
 REFERENCE_CONFIGURATION = "none"
 #: Share of the available memory a run may fill with what it keeps; the rest is left for
@@ -397,12 +401,13 @@ class GliderSweep:
 
     def estimated_run_bytes(self, n_frequencies: int, n_configurations: int,
                             n_snapshots: int = 0) -> int:
-        """Bytes a run keeps: responses per frequency and configuration, plus the largest
-        snapshot being written (vertex coordinates, displacement, pressure and their
-        meshio copies), bytes."""
+        """Bytes a run keeps: responses per frequency and configuration, the solutions at
+        the snapshot frequencies, plus the largest snapshot being written (vertex
+        coordinates, displacement, pressure and their meshio copies), bytes."""
         n_vertices = int(self.mesh.t.max()) + 1
         per_snapshot = n_vertices * 8 * (3 + 6 + 3) * 2 + int(self.mesh.t.size) * 8 * 2
-        return int(n_frequencies * n_configurations * _BYTES_PER_RESULT
+        solutions = n_snapshots * self.load.size * 16  # kept until they are written
+        return int(n_frequencies * n_configurations * _BYTES_PER_RESULT + solutions
                    + (per_snapshot if n_snapshots else 0))
 
     def _check_memory(self, n_frequencies: int, n_configurations: int, n_snapshots: int
@@ -457,7 +462,8 @@ class GliderSweep:
             configurations: Sequence[str] | None = None, *,
             snapshots_hz: Sequence[float] | None = None,
             snapshot_dir: str | Path | None = None, method: str = "auto",
-            tol: float = 1e-3) -> GliderSweepResult:
+            tol: float = 1e-3, checkpoint_dir: str | Path | None = None,
+            scheduler: Any = None, n_workers: int | None = None) -> GliderSweepResult:
         """Solve every configuration (or those given) at every frequency.
 
         Parameters
@@ -482,6 +488,25 @@ class GliderSweep:
         tol : float, optional
             Tolerance of the reduced sweep's indicator (default 1e-3: at most 0.02 dB
             measured on the glider, ``docs/reduced_sweep.md``).
+        checkpoint_dir : path-like, optional
+            Folder for the reduced sweeps' checkpoints, one sub-folder per medium,
+            configuration and fingerprint of the inputs
+            (``reduced-<medium>-<configuration>-<16 hex digits>``): a run killed at any
+            point and started again continues after the last finished expansion point,
+            and a configuration already finished (by this or another study with the
+            same mesh, frequencies and options) is read back without a factorisation.
+            Results are bit-identical to an uninterrupted run. The direct path (a few
+            frequencies) is not checkpointed.
+        scheduler : None, "serial", str or distributed.Client, optional
+            With ``scheduler`` or ``n_workers``, the configurations run as tasks of
+            :func:`vibroacoustic.parallel.run_tasks`: ``None`` with ``n_workers`` a local
+            cluster of that many processes, an address such as ``"tcp://host:8786"`` a
+            running Dask cluster (``checkpoint_dir`` and ``snapshot_dir`` must then be
+            on a file system the workers share; snapshots are written here). Default:
+            one configuration after another in this process. Each worker holds its own
+            factorisation (about 11 GB peak for the ``reference`` model in vacuo).
+        n_workers : int, optional
+            Worker processes of the local cluster.
 
         Returns
         -------
@@ -496,8 +521,6 @@ class GliderSweep:
             frequencies than the available memory allows (the message names the number,
             the estimate and the limit in bytes).
         """
-        from .post.power import wet_surface_power
-
         freqs = _frequencies(frequencies_hz)
         chosen = self.configurations if configurations is None else \
             _configurations(configurations)
@@ -505,6 +528,10 @@ class GliderSweep:
         if missing:
             raise ValueError(f"configuration(s) {missing} are not in this sweep: it has "
                              f"{list(self.configurations)}")
+        if method not in ("auto", "direct", "reduced"):
+            raise ValueError(f"method={method!r} is not allowed: must be 'auto', 'direct' or "
+                             "'reduced'")
+        tol = check.positive("tol", tol)
         snap_at = self._snapshot_indices(freqs, snapshots_hz, snapshot_dir)
         n_snapshots = len(snap_at) * len(chosen)
         estimate = self._check_memory(freqs.size, len(chosen), n_snapshots)
@@ -512,46 +539,32 @@ class GliderSweep:
         if self.acoustic is not None:  # warns (naming the number) below 3 P2 elements/wavelength
             resolution = float(self.acoustic.check_resolution(freqs))
         run_start = time.perf_counter()
-        n_f = freqs.size
-        accel = {c: np.zeros(n_f) for c in chosen}
-        vector = {c: np.zeros((n_f, 3), complex) for c in chosen}
-        power = {c: np.zeros(n_f) for c in chosen} if self.coupled is not None else {}
-        factor_times: dict[str, list[float]] = {c: [] for c in chosen}
-        snapshots: list[dict[str, Any]] = []
-        solver_meta: dict[str, Any] = {}
-        n = self.load.size
-        if method not in ("auto", "direct", "reduced"):
-            raise ValueError(f"method={method!r} is not allowed: must be 'auto', 'direct' or "
-                             "'reduced'")
-        if method == "reduced" or (method == "auto" and freqs.size > REDUCED_ABOVE):
-            reduced = self._run_reduced(freqs, chosen, tol, progress, snap_at, snapshot_dir,
-                                        accel, vector, power, snapshots)
-            solver_meta = reduced.pop("_solver")
-            factor_times = {c: r["factor_time_s"] for c, r in reduced.items()}
+        reduced = method == "reduced" or (method == "auto" and freqs.size > REDUCED_ABOVE)
+        work = functools.partial(
+            self._reduced_configuration if reduced else self._direct_configuration,
+            freqs=freqs, snapshot_indices=sorted(snap_at), tol=tol,
+            checkpoint_dir=None if checkpoint_dir is None else str(checkpoint_dir),
+            progress=progress)
+        if scheduler is None and n_workers is None:
+            outputs = [work(name) for name in chosen]
+            parallel = None
         else:
-            reduced = None
-        steps = tqdm(enumerate(freqs), total=freqs.size, desc=f"glider {self.medium}",
-                     unit="f", disable=not progress or reduced is not None, leave=False)
-        for i, freq in (steps if reduced is None else ()):  # the direct path
-            omega = float(angular_frequency(freq))
-            for name in chosen:
-                t0 = time.perf_counter()
-                lu = factorize(self.operators[name](omega), backend=self.backend)
-                x = np.zeros(n, dtype=complex)
-                x[self.active] = lu.solve(self.load[self.active])
-                solver_meta = lu.metadata
-                factor_times[name].append(lu.factor_time_s)
-                vector[name][i], accel[name][i] = self.response(x, omega)
-                if self.coupled is not None:
-                    power[name][i] = wet_surface_power(self.coupled, x, omega)
-                if i in snap_at:
-                    path = self._write_snapshot(Path(snapshot_dir), name, float(freq), x)
-                    snapshots.append({"requested_hz": snap_at[i], "frequency_hz": float(freq),
-                                      "configuration": name, "path": str(path)})
-                logger.debug("%s %s %g Hz: |a| = %.4g m/s^2%s (%.2f s)", self.medium,
-                             name, freq, accel[name][i],
-                             f", W = {power[name][i]:.4g} W" if power else "",
-                             time.perf_counter() - t0)
+            from .parallel import run_tasks
+
+            outputs, parallel = run_tasks(work, list(chosen), scheduler=scheduler,
+                                          n_workers=n_workers, keys=list(chosen),
+                                          progress=progress, return_report=True)
+        accel = {c: o["accel"] for c, o in zip(chosen, outputs)}
+        vector = {c: o["vector"] for c, o in zip(chosen, outputs)}
+        power = {c: o["power"] for c, o in zip(chosen, outputs)} \
+            if self.coupled is not None else {}
+        snapshots: list[dict[str, Any]] = []
+        for name, out in zip(chosen, outputs):
+            for i, x in out["snapshots"].items():
+                path = self._write_snapshot(Path(snapshot_dir), name, float(freqs[i]), x)
+                snapshots.append({"requested_hz": snap_at[i], "frequency_hz": float(freqs[i]),
+                                  "configuration": name, "path": str(path)})
+        solver_meta = outputs[-1]["solver"]
         wall = time.perf_counter() - run_start
         metadata = self.metadata()
         metadata["frequencies_hz"] = freqs.tolist()
@@ -561,16 +574,18 @@ class GliderSweep:
         metadata["snapshots"] = snapshots
         metadata["memory"] = {"estimate_bytes": estimate,
                               "fraction_of_available_allowed": MEMORY_FRACTION}
-        metadata["method"] = "direct" if reduced is None else "reduced"
-        if reduced is not None:
-            metadata["reduced"] = reduced
+        metadata["method"] = "reduced" if reduced else "direct"
+        if reduced:
+            metadata["reduced"] = {c: o["reduced"] for c, o in zip(chosen, outputs)}
+        metadata["parallel"] = parallel
         metadata["solver"] = {
             "backend": solver_meta.get("backend"), "options": solver_meta.get("options"),
             "n": solver_meta.get("n"), "nnz": solver_meta.get("nnz"),
-            "factor_time_s": {c: [round(t, 4) for t in ts] for c, ts in factor_times.items()},
+            "factor_time_s": {c: [round(t, 4) for t in o["factor_time_s"]]
+                              for c, o in zip(chosen, outputs)},
             "versions": solver_meta.get("versions")}
         metadata["wall_time_s"] = {"setup": round(self.setup_time_s, 3), "run": round(wall, 3),
-                                   "per_frequency": round(wall / n_f, 3)}
+                                   "per_frequency": round(wall / freqs.size, 3)}
         return GliderSweepResult(self.medium, freqs, accel, vector, power, metadata)
 
     def output_rows(self) -> np.ndarray:
@@ -580,48 +595,85 @@ class GliderSweep:
         rows = inverse[np.unique(self.response.basis.element_dofs)]
         return rows[rows >= 0]
 
-    def _run_reduced(self, freqs: np.ndarray, chosen: Sequence[str], tol: float,
-                     progress: bool, snap_at: Mapping[int, list[float]],
-                     snapshot_dir: str | Path | None, accel: dict, vector: dict, power: dict,
-                     snapshots: list) -> dict[str, Any]:
-        """The reduced-order path of :meth:`run`: fills the output arrays in place and
-        returns per-configuration metadata (plus ``_solver``)."""
-        from .post.reduced import ReducedSurfaceAcceleration, ReducedWetSurfacePower
-        from .solve.reduced import reduced_sweep
+    def _outputs(self, n_f: int) -> dict[str, Any]:
+        return {"accel": np.zeros(n_f), "vector": np.zeros((n_f, 3), complex),
+                "power": np.zeros(n_f) if self.coupled is not None else None,
+                "snapshots": {}, "factor_time_s": [], "solver": {}, "reduced": None}
 
-        rows = self.output_rows()
-        out: dict[str, Any] = {}
+    def _direct_configuration(self, name: str, *, freqs: np.ndarray,
+                              snapshot_indices: Sequence[int], tol: float,
+                              checkpoint_dir: str | None, progress: bool) -> dict[str, Any]:
+        """The direct path of :meth:`run` for one configuration: factorise and solve at
+        every frequency (``tol`` and ``checkpoint_dir`` do not apply)."""
+        from .post.power import wet_surface_power
+
+        out = self._outputs(freqs.size)
         n = self.load.size
-        for name in chosen:
-            result = reduced_sweep(self.operators[name], self.load[self.active], freqs,
-                                   tol=tol, output_rows=rows, backend=self.backend,
-                                   progress=(lambda m, c=name: logger.info("%s %s: %s",
-                                                                           self.medium, c, m))
-                                   if progress else None)
-            basis = np.zeros((n, result.basis.shape[1]), dtype=complex)
-            basis[self.active] = result.basis
-            u_rows = basis if self.coupled is None else self.coupled.split(basis)[0]
-            response = ReducedSurfaceAcceleration(self.response, u_rows)
-            radiated = None if self.coupled is None else ReducedWetSurfacePower(self.coupled,
-                                                                                basis)
-            for i, freq in enumerate(freqs):
-                omega = float(angular_frequency(freq))
-                y = result.coordinates[:, i]
-                vector[name][i], accel[name][i] = response(y, omega)
-                if radiated is not None:
-                    power[name][i] = radiated(y, omega)
-                if i in snap_at:
-                    path = self._write_snapshot(Path(snapshot_dir), name, float(freq),
-                                                basis @ y)
-                    snapshots.append({"requested_hz": snap_at[i], "frequency_hz": float(freq),
-                                      "configuration": name, "path": str(path)})
-            meta = dict(result.metadata)
-            out["_solver"] = {**meta.pop("solver"), "n": int(self.active.size)}
-            meta["max_indicator_hz"] = float(freqs[int(np.argmax(result.indicator))])
-            out[name] = meta
-            if not result.converged:
-                logger.warning("%s %s: reduced sweep not converged (max indicator %.3g > "
-                               "tol %.3g)", self.medium, name, result.indicator.max(), tol)
+        steps = tqdm(enumerate(freqs), total=freqs.size, desc=f"glider {self.medium} {name}",
+                     unit="f", disable=not progress, leave=False)
+        for i, freq in steps:
+            omega = float(angular_frequency(freq))
+            t0 = time.perf_counter()
+            lu = factorize(self.operators[name](omega), backend=self.backend)
+            x = np.zeros(n, dtype=complex)
+            x[self.active] = lu.solve(self.load[self.active])
+            out["solver"] = lu.metadata
+            out["factor_time_s"].append(lu.factor_time_s)
+            out["vector"][i], out["accel"][i] = self.response(x, omega)
+            if out["power"] is not None:
+                out["power"][i] = wet_surface_power(self.coupled, x, omega)
+            if i in snapshot_indices:
+                out["snapshots"][i] = x
+            logger.debug("%s %s %g Hz: |a| = %.4g m/s^2%s (%.2f s)", self.medium, name, freq,
+                         out["accel"][i], "" if out["power"] is None else
+                         f", W = {out['power'][i]:.4g} W", time.perf_counter() - t0)
+        return out
+
+    def _reduced_configuration(self, name: str, *, freqs: np.ndarray,
+                               snapshot_indices: Sequence[int], tol: float,
+                               checkpoint_dir: str | None, progress: bool) -> dict[str, Any]:
+        """The reduced-order path of :meth:`run` for one configuration: the sweep
+        (checkpointed under ``checkpoint_dir``), then the outputs from the reduced
+        coordinates."""
+        from .checkpoint import CheckpointStore
+        from .post.reduced import ReducedSurfaceAcceleration, ReducedWetSurfacePower
+        from .solve.reduced import reduced_sweep, reduced_sweep_fingerprint
+
+        operator, rhs = self.operators[name], self.load[self.active]
+        options = {"tol": tol, "output_rows": self.output_rows(), "backend": self.backend}
+        store = None
+        if checkpoint_dir is not None:
+            fp = reduced_sweep_fingerprint(operator, rhs, freqs, **options)
+            folder = Path(checkpoint_dir) / f"reduced-{self.medium}-{name}-{fp[:16]}"
+            store = CheckpointStore(folder, fp, info={
+                "medium": self.medium, "configuration": name, "n": int(rhs.size),
+                "n_frequencies": int(freqs.size), "mesh": str(self.mesh_file)})
+        report = (lambda m: logger.info("%s %s: %s", self.medium, name, m)) if progress \
+            else None
+        result = reduced_sweep(operator, rhs, freqs, progress=report, checkpoint=store,
+                               **options)
+        out = self._outputs(freqs.size)
+        basis = np.zeros((self.load.size, result.basis.shape[1]), dtype=complex)
+        basis[self.active] = result.basis
+        u_rows = basis if self.coupled is None else self.coupled.split(basis)[0]
+        response = ReducedSurfaceAcceleration(self.response, u_rows)
+        radiated = None if self.coupled is None else ReducedWetSurfacePower(self.coupled, basis)
+        for i, freq in enumerate(freqs):
+            omega = float(angular_frequency(freq))
+            y = result.coordinates[:, i]
+            out["vector"][i], out["accel"][i] = response(y, omega)
+            if radiated is not None:
+                out["power"][i] = radiated(y, omega)
+            if i in snapshot_indices:
+                out["snapshots"][i] = basis @ y
+        meta = dict(result.metadata)
+        out["solver"] = {**meta.pop("solver"), "n": int(self.active.size)}
+        out["factor_time_s"] = meta["factor_time_s"]
+        meta["max_indicator_hz"] = float(freqs[int(np.argmax(result.indicator))])
+        out["reduced"] = meta
+        if not result.converged:
+            logger.warning("%s %s: reduced sweep not converged (max indicator %.3g > tol "
+                           "%.3g)", self.medium, name, result.indicator.max(), tol)
         return out
 
     def metadata(self) -> dict[str, Any]:

@@ -61,6 +61,14 @@ SUPERLU_OPTIONS: dict[str, Any] = {
 #: MUMPS options: scotch was the fastest ordering available here; 1 % threshold pivoting.
 MUMPS_OPTIONS: dict[str, Any] = {"ordering": "scotch", "pivot_tol": 0.01}
 
+# Scotch 7 orders with several threads by default, and its threaded nested dissection is
+# not reproducible: on the coarse glider two reduced sweeps in one process gave bases of
+# 37 and 38 vectors and outputs differing by 3e-6. One Scotch thread makes every
+# factorisation a function of its matrix alone (with scotch_random_reset); the ordering
+# is a small part of a factorisation. Set before Scotch is loaded; a value the user set
+# is kept.
+os.environ.setdefault("SCOTCH_PTHREAD_NUMBER", "1")
+
 
 def _import_mumps() -> Any:
     try:

@@ -2,7 +2,8 @@
 
 from .krylov import MomentBasis, moment_basis
 from .sketch import sparse_sign_embedding
-from .sweep import ReducedSweepResult, check_against_direct, reduced_sweep
+from .sweep import ReducedSweepResult, check_against_direct, reduced_sweep, \
+    reduced_sweep_fingerprint
 from .taylor import taylor_coefficients
 
 __all__ = [
@@ -11,6 +12,7 @@ __all__ = [
     "check_against_direct",
     "moment_basis",
     "reduced_sweep",
+    "reduced_sweep_fingerprint",
     "sparse_sign_embedding",
     "taylor_coefficients",
 ]

@@ -17,11 +17,21 @@ For ``A(omega) x = b`` with ``A(omega) = sum_q f_q(omega) A_q``
 The cost is one factorisation and ``n_moments`` solves per expansion point, plus small
 dense work per output frequency, so it hardly grows with the number of frequencies. The
 indicator is not a bound: :func:`check_against_direct` compares outputs with direct solves.
+
+Resume: with ``checkpoint`` the whole state of the greedy (basis, projected terms,
+sketches, expansion points, timings) is written atomically after every expansion point
+(:class:`~vibroacoustic.checkpoint.CheckpointStore`, one ``state`` entry replaced each
+time). A sweep killed at any moment and started again with the same inputs continues
+after the last finished point and returns bit for bit what an uninterrupted sweep
+returns; started again after it finished, it factorises nothing. The store's
+fingerprint (:func:`reduced_sweep_fingerprint`) covers the operator, the right-hand side,
+the frequencies and every option that changes the result.
 """
 
 from __future__ import annotations
 
 import logging
+import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -32,6 +42,7 @@ import scipy.linalg
 import scipy.sparse as sp
 
 from ... import _validate as check
+from ...checkpoint import CheckpointStore, fingerprint
 from ...system.affine import AffineOperator
 from ..direct import factorize
 from .krylov import moment_basis
@@ -101,6 +112,24 @@ class _Projection:
     @property
     def size(self) -> int:
         return self.basis.shape[1]
+
+    def state(self) -> dict[str, np.ndarray]:
+        """The arrays that :meth:`restore` needs (for a checkpoint)."""
+        return {"basis": self.basis, "reduced": self.reduced,
+                "reduced_rhs": self.reduced_rhs, "sketched": self.sketched}
+
+    def restore(self, state: dict[str, Any]) -> None:
+        """Put back a :meth:`state` saved from a projection of the same system."""
+        n_terms, sketch_rows = self.n_terms, self.scaled_sketch.shape[0]
+        k = state["basis"].shape[1]
+        shapes = {"basis": (self.rhs.size, k), "reduced": (n_terms, k, k),
+                  "reduced_rhs": (k,), "sketched": (n_terms, sketch_rows, k)}
+        for name, shape in shapes.items():
+            if state[name].shape != shape:
+                raise ValueError(f"checkpointed {name} has shape {state[name].shape}, "
+                                 f"expected {shape}: the checkpoint is not of this system")
+        self.basis, self.reduced = state["basis"], state["reduced"]
+        self.reduced_rhs, self.sketched = state["reduced_rhs"], state["sketched"]
 
     def extend(self, vectors: np.ndarray, drop: float = 1e-12) -> int:
         """Orthonormalise ``vectors`` against the basis and add them; return how many.
@@ -176,13 +205,72 @@ def _row_scale(matrix: sp.csr_matrix) -> np.ndarray:
     return 1.0 / norms
 
 
+#: Version of the checkpointed state of :func:`reduced_sweep` (part of its fingerprint).
+_STATE_FORMAT = "reduced-sweep-state-1"
+
+
+def reduced_sweep_fingerprint(operator: AffineOperator, rhs: np.ndarray,
+                              frequencies_hz: Sequence[float], **options: Any) -> str:
+    """Fingerprint of a :func:`reduced_sweep` for its checkpoint.
+
+    Parameters
+    ----------
+    operator, rhs, frequencies_hz :
+        As for :func:`reduced_sweep`.
+    **options
+        Its keyword arguments that change the result (``tol``, ``n_moments``,
+        ``max_points``, ``backend``, ``sketch_size``, ``seed``, ``first_hz``,
+        ``output_rows``, ``factorizer``); those not given count with their defaults.
+
+    Returns
+    -------
+    str
+        64 hexadecimal digits (:func:`vibroacoustic.checkpoint.fingerprint`).
+    """
+    unknown = sorted(set(options) - set(_FINGERPRINT_DEFAULTS))
+    if unknown:
+        raise ValueError(f"option(s) {unknown} are not allowed: must be among "
+                         f"{sorted(_FINGERPRINT_DEFAULTS)}")
+    values = {**_FINGERPRINT_DEFAULTS, **options}
+    rows = values["output_rows"]
+    values["output_rows"] = None if rows is None else np.unique(np.asarray(rows, np.int64))
+    freqs = np.atleast_1d(np.asarray(frequencies_hz, dtype=float))
+    values["tol"] = float(values["tol"])
+    return fingerprint(_STATE_FORMAT, operator=operator,
+                       rhs=np.asarray(rhs, dtype=complex).ravel(), frequencies_hz=freqs,
+                       **values)
+
+
+_FINGERPRINT_DEFAULTS: dict[str, Any] = {
+    "tol": 1e-3, "n_moments": 20, "max_points": 16, "backend": "auto", "sketch_size": 400,
+    "seed": 0, "first_hz": None, "output_rows": None, "factorizer": None,
+}
+
+
+def _open_checkpoint(checkpoint: Any, fp: str, info: dict[str, Any]) -> CheckpointStore | None:
+    if checkpoint is None:
+        return None
+    if isinstance(checkpoint, CheckpointStore):
+        if checkpoint.fingerprint != fp:
+            raise ValueError(f"checkpoint has fingerprint {checkpoint.fingerprint!r}, this "
+                             f"sweep {fp!r}: open the store with reduced_sweep_fingerprint() "
+                             "of the same inputs, or pass a folder")
+        return checkpoint
+    if isinstance(checkpoint, (str, os.PathLike)):
+        return CheckpointStore(checkpoint, fp, info=info)
+    raise ValueError(f"checkpoint of type {type(checkpoint).__name__} is not allowed: must "
+                     "be a folder (str or path), a CheckpointStore or None")
+
+
 def reduced_sweep(operator: AffineOperator, rhs: np.ndarray,
                   frequencies_hz: Sequence[float], *, tol: float = 1e-3,
                   n_moments: int = 20, max_points: int = 16, backend: str = "auto",
                   sketch_size: int = 400, seed: int = 0, first_hz: float | None = None,
                   output_rows: Sequence[int] | None = None,
                   factorizer: Callable[[sp.csr_matrix], Any] | None = None,
-                  progress: Callable[[str], None] | None = None) -> ReducedSweepResult:
+                  progress: Callable[[str], None] | None = None,
+                  checkpoint: str | os.PathLike[str] | CheckpointStore | None = None
+                  ) -> ReducedSweepResult:
     """Solve ``operator(2 pi f) x = rhs`` at every frequency by a greedy reduced basis.
 
     Parameters
@@ -222,10 +310,19 @@ def reduced_sweep(operator: AffineOperator, rhs: np.ndarray,
         factorise. Default :func:`vibroacoustic.solve.factorize` with ``backend``.
     progress : callable, optional
         Called with a one-line message after each expansion point.
+    checkpoint : path-like or CheckpointStore, optional
+        Folder (or store opened with :func:`reduced_sweep_fingerprint`) for the greedy's
+        state after each expansion point; an existing state of the same inputs is resumed
+        (see the module docstring). A folder of a sweep with other inputs raises
+        :class:`~vibroacoustic.checkpoint.CheckpointMismatchError`. The state holds the
+        basis: ``16 n k`` bytes (``k`` the basis size).
 
     Returns
     -------
     ReducedSweepResult
+        ``metadata["resumed_from_point"]`` is the number of expansion points read from the
+        checkpoint (0 for a fresh sweep); ``wall_time_s`` and
+        ``factorization_equivalents`` include the time of the earlier runs.
     """
     start = time.perf_counter()
     freqs = check.positive_array("frequencies_hz",
@@ -247,6 +344,14 @@ def reduced_sweep(operator: AffineOperator, rhs: np.ndarray,
         if rows.size == 0 or rows[0] < 0 or rows[-1] >= n:
             raise ValueError(f"output_rows must be a non-empty set of indices in [0, {n}), "
                              f"got {rows.size} indices spanning {rows[:1]}..{rows[-1:]}")
+    store = None
+    if checkpoint is not None:
+        fp = reduced_sweep_fingerprint(
+            operator, b, freqs, tol=tol, n_moments=n_moments, max_points=int(max_points),
+            backend=backend, sketch_size=sketch_size, seed=seed, first_hz=first_hz,
+            output_rows=rows, factorizer=factorizer)
+        store = _open_checkpoint(checkpoint, fp, {"n": n, "n_frequencies": int(freqs.size),
+                                                  "what": "reduced_sweep state"})
     omegas = 2.0 * np.pi * freqs
     lo, hi = float(omegas.min()), float(omegas.max())
     centre = 0.5 * (lo + hi)
@@ -261,26 +366,38 @@ def reduced_sweep(operator: AffineOperator, rhs: np.ndarray,
     projection = _Projection(operator, b, row_scale,
                              sparse_sign_embedding(n, min(sketch_size, n), seed=seed))
     first = centre if first_hz is None else 2.0 * np.pi * check.positive("first_hz", first_hz)
-    points: list[float] = []
-    history: list[float] = []
-    factor_times: list[float] = []
-    moment_times: list[float] = []
-    solves = 0
+    # The greedy's bookkeeping: everything a resumed run needs besides the projection.
+    log: dict[str, Any] = {"points": [], "history": [], "factor_times": [],
+                           "moment_times": [], "solves": 0, "added": 0, "solver_meta": {},
+                           "elapsed_s": 0.0}
+    resumed = 0
+    if store is not None and store.done("state"):
+        state = store.load("state")
+        projection.restore(state)
+        log = {k: state[k] for k in log}
+        resumed = len(log["points"])
+        logger.info("reduced sweep: resuming after %d expansion point(s) from %s", resumed,
+                    store.folder)
+    earlier_s = float(log["elapsed_s"])
+    points, history = log["points"], log["history"]
     omega_p = first
     floor = False
     coords = np.zeros((0, omegas.size), dtype=complex)
     indicator = np.full(omegas.size, np.inf)
+    fresh = resumed == 0
     while True:
-        matrix = operator(omega_p)
-        lu = factorize(matrix, backend=backend) if factorizer is None else factorizer(matrix)
-        factor_times.append(lu.factor_time_s)
-        moments = moment_basis(operator, b, omega_p, lu, n_moments, radius)
-        solver_meta = lu.metadata
-        del lu
-        solves += moments.solves
-        moment_times.append(moments.time_s)
-        added = projection.extend(moments.vectors)
-        points.append(omega_p)
+        if fresh:
+            matrix = operator(omega_p)
+            lu = factorize(matrix, backend=backend) if factorizer is None else factorizer(matrix)
+            log["factor_times"].append(lu.factor_time_s)
+            moments = moment_basis(operator, b, omega_p, lu, n_moments, radius)
+            log["solver_meta"] = {k: lu.metadata.get(k) for k in ("backend", "options",
+                                                                   "versions")}
+            del lu
+            log["solves"] += moments.solves
+            log["moment_times"].append(moments.time_s)
+            log["added"] = projection.extend(moments.vectors)
+            points.append(omega_p)
         coords, indicator = projection.solve(omegas)
         if rows is not None:
             # ||z|| = ||y|| (orthonormal basis); the output part is a few rows of V y.
@@ -288,23 +405,30 @@ def reduced_sweep(operator: AffineOperator, rhs: np.ndarray,
             indicator = indicator * np.linalg.norm(coords, axis=0) / np.maximum(
                 part, np.finfo(float).tiny)
         worst = int(np.argmax(indicator))
-        history.append(float(indicator[worst]))
-        message = (f"expansion point {len(points)} at {omega_p / (2 * np.pi):.6g} Hz: "
-                   f"+{added} vectors (basis {projection.size}), max indicator "
-                   f"{indicator[worst]:.3g} at {freqs[worst]:.6g} Hz")
+        if fresh:
+            history.append(float(indicator[worst]))
+            if store is not None:
+                log["elapsed_s"] = earlier_s + time.perf_counter() - start
+                store.save("state", {**projection.state(), **log})
+        message = (f"expansion point {len(points)} at {points[-1] / (2 * np.pi):.6g} Hz"
+                   f"{'' if fresh else ' (from the checkpoint)'}: +{log['added']} vectors "
+                   f"(basis {projection.size}), max indicator {indicator[worst]:.3g} at "
+                   f"{freqs[worst]:.6g} Hz")
+        fresh = True
         logger.info(message)
         if progress is not None:
             progress(message)
         if indicator[worst] <= tol or len(points) >= max_points:
             break
         omega_p = float(omegas[worst])
-        if added == 0 or np.any(np.isclose(omega_p, points, rtol=1e-9, atol=0.0)):
+        if log["added"] == 0 or np.any(np.isclose(omega_p, points, rtol=1e-9, atol=0.0)):
             # The worst frequency is already an expansion point (its residual is the
             # rounding floor of the solve there) or the space stopped growing: more
             # points cannot lower the indicator.
             floor = True
             break
-    wall = time.perf_counter() - start
+    wall = earlier_s + time.perf_counter() - start
+    factor_times = log["factor_times"]
     converged = bool(indicator.max() <= tol)
     metadata = {
         "method": "multi-point moment matching (compact infinite Arnoldi), Galerkin "
@@ -313,21 +437,23 @@ def reduced_sweep(operator: AffineOperator, rhs: np.ndarray,
         "sketch_size": int(projection.scaled_sketch.shape[0]), "seed": seed,
         "n": n, "basis_size": projection.size, "n_frequencies": int(freqs.size),
         "expansion_hz": [p / (2 * np.pi) for p in points],
-        "factorizations": len(points), "solves": solves,
+        "factorizations": len(points), "solves": int(log["solves"]),
         "factor_time_s": [round(t, 4) for t in factor_times],
-        "moment_time_s": [round(t, 4) for t in moment_times],
+        "moment_time_s": [round(t, 4) for t in log["moment_times"]],
         "wall_time_s": round(wall, 3),
         "factorization_equivalents": round(wall / max(np.mean(factor_times), 1e-12), 2),
-        "solver": {k: solver_meta.get(k) for k in ("backend", "options", "versions")},
+        "solver": dict(log["solver_meta"]),
         "converged": converged, "max_indicator": float(indicator.max()),
         "stopped_at_rounding_floor": floor,
+        "resumed_from_point": resumed,
+        "checkpoint": None if store is None else str(store.folder),
     }
     if not converged:
         logger.warning("reduced sweep stopped at max indicator %.3g > tol %.3g after %d "
                        "expansion points", indicator.max(), tol, len(points))
     return ReducedSweepResult(freqs, unknown_scale[:, None] * projection.basis, coords,
                               indicator,
-                              [p / (2 * np.pi) for p in points], history, converged,
+                              [p / (2 * np.pi) for p in points], list(history), converged,
                               metadata)
 
 
