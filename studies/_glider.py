@@ -126,6 +126,7 @@ def run_media(media: Sequence[str], mesh: str, freq_hz: Sequence[float], *,
         result = sweep.run(freq[keep], snapshots_hz=snaps,
                            snapshot_dir=None if snaps is None else fields_dir, **options)
         out[medium] = result if keep.all() else _padded(result, freq, keep)
+        del sweep  # its matrices, before the next medium's are assembled
     return out
 
 
