@@ -41,8 +41,9 @@ GROUPS: dict[str, tuple[str, ...]] = {
     "glider": ("fig15", "fig16", "fig17", "air_vs_water"),
 }
 
-#: The study the README's first command runs.
-DEFAULT_STUDY = "lumped"
+#: The study the README's first command runs: the paper's headline result (insertion
+#: loss in vacuo and in water) on the coarse mesh, a few minutes on 2 cores.
+DEFAULT_STUDY = "fig17"
 
 
 def describe() -> dict[str, str]:
