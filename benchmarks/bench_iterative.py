@@ -9,6 +9,15 @@ Cases
     :func:`~vibroacoustic.solve.iterative.structure_preconditioner` (SA on ``K + omega^2
     M`` with the rigid-body modes, 3 x 3 blocks; mass-based Schur complement for the ring
     pressure).
+``glider-water``
+    The coarse glider in water, two-stage isolation: the coupled u-p system of Eq. (21)
+    (structure with the mixed rubber rings, P2 Helmholtz fluid with the spherical PML,
+    unsymmetric), same load, restricted to the sweep's active unknowns
+    (``GliderSweep(("two_stage",), medium="water")``). Preconditioner
+    :func:`~vibroacoustic.solve.iterative.coupled_preconditioner`: block Gauss-Seidel,
+    structure first, with the structure AMG above (shift ``--water-structure-shift``) and
+    the complex shifted Laplacian of the fluid block, PML terms included (shifts
+    ``--water-fluid-shifts``).
 ``cube``
     P2 Helmholtz on the unit cube, ``K - k^2 M + i k B`` (impedance condition on every
     face), a point source; preconditioner the shifted Laplacian ``K - s k^2 M + i k B``
@@ -22,9 +31,14 @@ set-up and solve, and the estimate (fill model of
 plus Krylov vectors for iterative). It also prints what
 :func:`~vibroacoustic.solve.iterative.choose_solver` picks with the memory available now.
 
-    python benchmarks/bench_iterative.py                    # glider 100 + 1000 Hz, 50 k cube
+A row whose FGMRES did not reach ``tol`` within ``--maxiter`` shows the iterations run,
+"(not converged)", and the residual reached; its error against direct is not available.
+
+    python benchmarks/bench_iterative.py                    # all cases: glider, glider-water, cube
     python benchmarks/bench_iterative.py --cube-points 27   # the 149 k-DOF cube
     python benchmarks/bench_iterative.py --skip-glider --shifts 1-0.5j 1-1j
+    python benchmarks/bench_iterative.py --cases glider-water   # = --skip-glider --skip-cube
+    python benchmarks/bench_iterative.py --cases glider-water --water-fluid-shifts 1-0.5j 1-1j
 """
 
 from __future__ import annotations
@@ -44,6 +58,7 @@ from vibroacoustic.solve import factorize
 from vibroacoustic.solve.iterative import (
     IterativeSolver,
     choose_solver,
+    coupled_preconditioner,
     estimate_factorization_bytes,
     shifted_laplacian_preconditioner,
     structure_preconditioner,
@@ -125,8 +140,11 @@ def run_iterative(case: str, point: str, label: str, a: sp.csr_matrix, b: np.nda
             residual = solver.residuals[0]
             error = float(np.linalg.norm(x - reference) / np.linalg.norm(reference))
         except RuntimeError as err:
-            its = f">{solver.maxiter} (failed)"
-            residual = float("nan")
+            # The solver records the iterations and the true residual reached before it
+            # raises: report those (the solution itself is not returned).
+            its = (f"{solver.iterations[-1]} (not converged)" if solver.iterations
+                   else f">{solver.maxiter} (failed)")
+            residual = solver.residuals[-1] if solver.residuals else float("nan")
             error = float("nan")
             print(f"  {case} {point} {label}: {err}")
     return Row(case, a.shape[0], point, label, setup, its, solver.solve_time_s, residual,
@@ -158,6 +176,53 @@ def glider_rows(args: argparse.Namespace) -> list[Row]:
                 lambda s=s: structure_preconditioner(
                     sweep.structure, omega, materials=sweep.materials["two_stage"],
                     active=sweep.active, matrix=a, shift=s, real=s.imag == 0),
+                x, args))
+    return rows
+
+
+def glider_water_rows(args: argparse.Namespace) -> list[Row]:
+    """The coupled glider in water (Eq. 21), direct against block Gauss-Seidel FGMRES."""
+    from vibroacoustic.glider_sweep import GliderSweep
+
+    start = time.perf_counter()
+    sweep = GliderSweep(("two_stage",), medium="water", sizing=args.sizing)
+    coupled, active = sweep.coupled, np.asarray(sweep.active)
+    # The sweep's operator is A restricted to ``active`` (submatrix(active, active)), in
+    # the order of ``active``: the structure's unknowns (displacements, then the ring
+    # pressures), then the fluid's shifted by n_u. coupled_preconditioner sorts
+    # ``active`` and splits it at n_u, so it must already be sorted for the numberings
+    # to agree.
+    if not np.array_equal(np.unique(active), active):
+        raise RuntimeError("GliderSweep.active is not sorted and unique: the preconditioner's "
+                           "numbering would not match the operator's")
+    n_structure = int(np.count_nonzero(active < coupled.n_u))
+    print(f"glider ({args.sizing}, water, two_stage): {sweep.n_unknowns} unknowns "
+          f"({n_structure} structure, {active.size - n_structure} fluid), set up in "
+          f"{time.perf_counter() - start:.1f} s; fluid resolved to "
+          f"{sweep.resolved_frequency_hz:.0f} Hz")
+    operator = sweep.operators["two_stage"]
+    b = np.asarray(sweep.load)[active]
+    if b.shape != (operator.shape[0],):
+        raise RuntimeError(f"load of {b.shape} does not match the operator {operator.shape}")
+    s_u = complex(args.water_structure_shift)
+    rows = []
+    for f in (args.glider_hz if args.water_hz is None else args.water_hz):
+        omega = 2 * np.pi * f
+        point = f"{f:g} Hz"
+        a = operator(omega).tocsr()
+        choice = choose_solver(a)
+        print(f"  choose_solver at {f:g} Hz: {choice.reason}")
+        row, x = run_direct("glider-water", point, a, b)
+        rows.append(row)
+        for shift in args.water_fluid_shifts:
+            s_p = complex(shift)
+            rows.append(run_iterative(
+                "glider-water", point,
+                f"{args.method} + block GS (SA s={args.water_structure_shift}, "
+                f"shifted Laplacian s={shift})", a, b,
+                lambda s_p=s_p: coupled_preconditioner(
+                    coupled, omega, materials=sweep.materials["two_stage"], active=active,
+                    matrix=a, structure_shift=s_u, fluid_shift=s_p, real=s_u.imag == 0),
                 x, args))
     return rows
 
@@ -196,12 +261,22 @@ def cube_rows(args: argparse.Namespace) -> list[Row]:
     return rows
 
 
+#: Cases in the order they run.
+CASES = ("glider", "glider-water", "cube")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizing", default="coarse", help="glider mesh preset")
     parser.add_argument("--glider-hz", type=float, nargs="+", default=[100.0, 1000.0])
     parser.add_argument("--structure-shifts", nargs="+", default=["-1"],
                         help="elasticity shifts s (P = K - s w^2 M); real ones use real AMG")
+    parser.add_argument("--water-hz", type=float, nargs="+", default=None,
+                        help="frequencies of the glider-water case (default --glider-hz)")
+    parser.add_argument("--water-structure-shift", default="-1",
+                        help="glider-water: elasticity shift of the structure block")
+    parser.add_argument("--water-fluid-shifts", nargs="+", default=["1-0.5j"],
+                        help="glider-water: shifted-Laplacian shifts of the fluid block")
     parser.add_argument("--cube-points", type=int, default=19,
                         help="vertices per cube side: 19 -> 50 653 P2 DOF, 27 -> 148 877")
     parser.add_argument("--wavenumbers", type=float, nargs="+", default=[20.0])
@@ -211,9 +286,17 @@ def main() -> None:
     parser.add_argument("--restart", type=int, default=300)
     parser.add_argument("--maxiter", type=int, default=1500)
     parser.add_argument("--method", default="fgmres", choices=["fgmres", "gmres"])
-    parser.add_argument("--skip-glider", action="store_true")
+    parser.add_argument("--cases", nargs="+", choices=CASES, default=list(CASES),
+                        help="cases to run (default all); the --skip-* flags remove cases")
+    parser.add_argument("--skip-glider", action="store_true",
+                        help="skip the glider structure in vacuo")
+    parser.add_argument("--skip-glider-water", action="store_true",
+                        help="skip the coupled glider in water")
     parser.add_argument("--skip-cube", action="store_true")
     args = parser.parse_args()
+    skipped = {"glider": args.skip_glider, "glider-water": args.skip_glider_water,
+               "cube": args.skip_cube}
+    cases = [c for c in CASES if c in args.cases and not skipped[c]]
 
     vm = psutil.virtual_memory()
     print(f"{time.strftime('%Y-%m-%d %H:%M')}  {platform.machine()}  {os.cpu_count()} cores  "
@@ -221,11 +304,11 @@ def main() -> None:
           f"load {os.getloadavg()[0]:.1f}")
     print(f"Krylov: {args.method}, tol {args.tol:g}, restart {args.restart}, maxiter "
           f"{args.maxiter}")
+    print(f"cases: {', '.join(cases) if cases else '(none)'}")
+    builders = {"glider": glider_rows, "glider-water": glider_water_rows, "cube": cube_rows}
     rows: list[Row] = []
-    if not args.skip_glider:
-        rows += glider_rows(args)
-    if not args.skip_cube:
-        rows += cube_rows(args)
+    for case in cases:
+        rows += builders[case](args)
     header = ("| case | n | point | solver | set-up s | iterations | solve s | residual | "
               "error vs direct | peak RSS growth MB | estimate MB |")
     print()

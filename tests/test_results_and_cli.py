@@ -4,6 +4,7 @@ import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -204,3 +205,44 @@ def test_cli_passes_the_snapshot_folder(tmp_path, monkeypatch, flags, expected):
     assert main(["-q", "study", "fig17", "--out", str(tmp_path), "--no-plots", *flags]) == 0
     want = None if expected is None else tmp_path / "fig17" / expected
     assert calls["fields_dir"] == want
+
+
+@pytest.mark.parametrize("flags, expected", [
+    ([], {"checkpoint_dir": "checkpoints"}),
+    (["--no-checkpoint"], {}),
+    (["--checkpoint", "elsewhere", "--workers", "2"],
+     {"checkpoint_dir": "elsewhere", "n_workers": 2}),
+    (["--no-checkpoint", "--scheduler", "tcp://10.0.0.5:8786"],
+     {"scheduler": "tcp://10.0.0.5:8786"}),
+])
+def test_cli_passes_the_sweep_options(tmp_path, monkeypatch, flags, expected):
+    """--checkpoint (default DIR/checkpoints), --no-checkpoint, --workers and --scheduler
+    reach the study as ``sweep_options`` (a stand-in study records them)."""
+    calls = {}
+
+    class FakeStudy:
+        @staticmethod
+        def run(mesh="coarse", sweep_options=None):
+            calls["sweep_options"] = sweep_options
+            f = np.array([1.0, 2.0])
+            return StudyResult("fig17", (Panel("p", "t", f, {"a": f}, "y"),), {})
+
+    monkeypatch.setattr(studies, "load", lambda name: FakeStudy)
+    monkeypatch.chdir(tmp_path)
+    assert main(["-q", "study", "fig17", "--out", "out", "--no-plots", *flags]) == 0
+    if "checkpoint_dir" in expected:
+        base = Path("out") if expected["checkpoint_dir"] == "checkpoints" else Path()
+        expected = {**expected, "checkpoint_dir": base / expected["checkpoint_dir"]}
+    assert calls["sweep_options"] == expected
+
+
+@pytest.mark.parametrize("study, argv, message", [
+    ("fig17", ["--workers", "0"], "workers=0 is not allowed: must be >= 1"),
+    ("fig17", ["--workers", "2", "--scheduler", "tcp://h:8786"],
+     "--workers is not allowed with --scheduler"),
+    ("fig17", ["--checkpoint", "x", "--no-checkpoint"], "not allowed together"),
+    ("fig06", ["--workers", "2"], "fig06 takes no --scheduler/--workers"),
+])
+def test_cli_sweep_options_are_checked(study, argv, message, capsys):
+    assert main(["study", study, *argv]) == 2
+    assert message in capsys.readouterr().err

@@ -101,6 +101,11 @@ class _Projection:
                  sketch: sp.csr_matrix) -> None:
         self.operator, self.rhs = operator, rhs
         self.n_terms = len(operator.matrices)
+        # A_q^H per term, or None where A_q is Hermitian (most terms: stiffness and mass
+        # blocks, real and symmetric); then V^H A_q V is Hermitian too and its new rows
+        # are the conjugate transpose of its new columns, which halves the sparse products.
+        self.adjoints = [None if _is_hermitian(m) else sp.csr_matrix(m.conj().T)
+                         for m in operator.matrices]
         self.scaled_sketch = sketch @ sp.diags(row_scale)  # S D
         self.sketched_rhs = self.scaled_sketch @ rhs
         n = rhs.size
@@ -157,11 +162,14 @@ class _Projection:
         reduced[:, :k_old, :k_old] = self.reduced
         sketched = np.zeros((self.n_terms, self.sketched.shape[1], k), dtype=complex)
         sketched[:, :, :k_old] = self.sketched
-        for q_, matrix in enumerate(self.operator.matrices):
+        old_h = old.conj().T
+        for q_, (matrix, adjoint) in enumerate(zip(self.operator.matrices, self.adjoints)):
             product = matrix @ block                   # A_q N
-            adjoint = matrix.conj().T @ block          # A_q^H N
-            reduced[q_, :k_old, k_old:] = old.conj().T @ product
-            reduced[q_, k_old:, :k_old] = (old.conj().T @ adjoint).conj().T
+            reduced[q_, :k_old, k_old:] = old_h @ product
+            if adjoint is None:                        # N^H A_q V_old = (V_old^H A_q N)^H
+                reduced[q_, k_old:, :k_old] = reduced[q_, :k_old, k_old:].conj().T
+            else:                                      # (V_old^H A_q^H N)^H
+                reduced[q_, k_old:, :k_old] = (old_h @ (adjoint @ block)).conj().T
             reduced[q_, k_old:, k_old:] = block.conj().T @ product
             sketched[q_, :, k_old:] = self.scaled_sketch @ product
         self.reduced, self.sketched = reduced, sketched
@@ -188,6 +196,23 @@ class _Projection:
             scale = sketched_norm + np.linalg.norm(terms, axis=2).sum(axis=1)
             indicator[lo:lo + chunk] = np.linalg.norm(residual, axis=1) / scale
         return coords, indicator
+
+def _is_hermitian(matrix: sp.spmatrix, rtol: float = 1e-12, floor: float = 1e-14) -> bool:
+    """``A == A^H`` to rounding: ``|A_ij - conj(A_ji)| <= rtol (|A_ij| + |A_ji|) + floor
+    max|A|`` for every entry.
+
+    Assembled stiffness and mass blocks are symmetric up to the rounding of their
+    quadrature (measured 1e-16 of the largest entry on the glider); a loss factor's
+    imaginary part (about 1e-5 of the largest entry for the rubber) or a coupling block
+    is far above both bounds.
+    """
+    m = sp.csr_matrix(matrix)
+    if m.shape[0] != m.shape[1] or m.nnz == 0:
+        return m.shape[0] == m.shape[1]
+    adjoint = sp.csr_matrix(m.conj().T)
+    excess = abs(m - adjoint) - rtol * (abs(m) + abs(adjoint))
+    return bool(excess.max() <= floor * abs(m).max())
+
 
 def _unknown_scale(matrix: sp.csr_matrix) -> np.ndarray:
     """``|A_jj|^(-1/2)``, from the row norm where the diagonal is zero."""
