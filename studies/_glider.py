@@ -64,9 +64,9 @@ def medium_sizing(medium: str, mesh: str) -> MeshSizing:
     on ``reference`` that is 3.4 cm in air against 15 cm in water, an air model some 85
     times larger than the water one (far beyond 2 cores). Air's fluid elements are
     therefore made as large as water's (``n_f`` scaled by ``c_air / c_water``), and the
-    air curves stop at the mesh's resolved frequency (about ``f_max c_air / c_water`` =
-    457 Hz). On ``coarse`` both media already hit ``fluid_max_size`` (0.14 m): nothing
-    changes.
+    air curves stop at the mesh's resolved frequency (809 Hz on ``reference``, where the
+    fluid is refined towards the glider). On ``coarse`` both media already hit
+    ``fluid_max_size`` (0.14 m): nothing changes.
     """
     sizing = sizing_preset(mesh)
     if medium == "air" and fluid_element_size(AIR, sizing) < fluid_element_size(WATER, sizing):
