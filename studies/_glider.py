@@ -15,7 +15,7 @@ power is not positive (the near-field error of a coarse mesh at low ``ka``).
 from __future__ import annotations
 
 import logging
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -25,13 +25,16 @@ from geometry.sizing import MeshSizing, fluid_element_size, sizing_preset
 from vibroacoustic.conventions import acceleration_level_db, insertion_loss_db
 from vibroacoustic.glider_sweep import GliderSweep, GliderSweepResult
 from vibroacoustic.materials import AIR, WATER
-from vibroacoustic.results import Panel
+from vibroacoustic.results import Panel, StudyResult
+
+from ._lumped_glider import LumpedGlider, lumped_glider
 
 __all__ = [
     "FREQ_HZ",
     "SNAPSHOTS_HZ",
     "CONFIGURATIONS",
     "ISOLATED",
+    "glider_study",
     "medium_sizing",
     "run_media",
     "acceleration_panel",
@@ -54,6 +57,56 @@ SNAPSHOTS_HZ = (500.0, 1000.0, 2000.0)
 
 CONFIGURATIONS = ("none", "single_stage", "two_stage")
 ISOLATED = ("single_stage", "two_stage")
+
+
+def glider_study(name: str, media: Sequence[str],
+                 panels: Callable[[dict[str, GliderSweepResult], LumpedGlider | None],
+                                  Sequence[Panel]],
+                 *, lumped: bool = False) -> Callable[..., StudyResult]:
+    """The ``run`` function of a glider study: sweep ``media``, then build its panels.
+
+    Parameters
+    ----------
+    name : str
+        The study's name (:attr:`StudyResult.name`).
+    media : sequence of str
+        Media swept (:func:`run_media`).
+    panels : callable
+        ``panels(results, lumped)`` -> the study's panels, from the sweep results per
+        medium and the lumped model (``None`` unless ``lumped``).
+    lumped : bool, optional
+        Build the lumped 3-DOF model of the same parts
+        (:func:`studies._lumped_glider.lumped_glider`) for the panels and the metadata.
+    """
+    media = tuple(media)
+
+    def run(mesh: str = "coarse", freq_hz: Sequence[float] = FREQ_HZ,
+            fields_dir: str | Path | None = None,
+            snapshots_hz: Sequence[float] = SNAPSHOTS_HZ,
+            sweep_options: Mapping[str, Any] | None = None) -> StudyResult:
+        results = run_media(media, mesh, freq_hz, fields_dir=fields_dir,
+                            snapshots_hz=snapshots_hz, sweep_options=sweep_options)
+        model = lumped_glider() if lumped else None
+        return StudyResult(name, tuple(panels(results, model)),
+                           metadata(results, mesh, model, fields_dir))
+
+    run.__doc__ = f"""Sweep the glider in {' and '.join(media)} and return the panels of {name}.
+
+    Parameters
+    ----------
+    mesh : str
+        Mesh preset (``coarse``, ``reference``, ``fine``).
+    freq_hz : sequence of float
+        Frequencies, Hz.
+    fields_dir : path-like, optional
+        Folder for VTU field snapshots (none written if ``None``).
+    snapshots_hz : sequence of float
+        Snapshot frequencies, Hz (the nearest sweep frequency is used).
+    sweep_options : mapping, optional
+        Passed to :meth:`vibroacoustic.glider_sweep.GliderSweep.run` (``checkpoint_dir``,
+        ``scheduler``, ``n_workers``, ``method``, ``tol``).
+    """
+    return run
 
 
 def medium_sizing(medium: str, mesh: str) -> MeshSizing:

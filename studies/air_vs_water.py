@@ -16,14 +16,7 @@ over the band, with a far larger air model than the water one.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from pathlib import Path
-from typing import Any
-
-from vibroacoustic.results import StudyResult
-
-from ._glider import FREQ_HZ, SNAPSHOTS_HZ, acceleration_panel, insertion_loss_panel, \
-    metadata, power_panel, run_media
+from ._glider import acceleration_panel, glider_study, insertion_loss_panel, power_panel
 
 __all__ = ["NAME", "DESCRIPTION", "MEDIA", "run"]
 
@@ -32,33 +25,14 @@ DESCRIPTION = "wing acceleration and radiated sound power with air and water as 
 MEDIA = ("air", "water")
 
 
-def run(mesh: str = "coarse", freq_hz: Sequence[float] = FREQ_HZ,
-        fields_dir: str | Path | None = None,
-        snapshots_hz: Sequence[float] = SNAPSHOTS_HZ,
-        sweep_options: Mapping[str, Any] | None = None) -> StudyResult:
-    """Sweep the glider in air and water and return the panels.
-
-    Parameters
-    ----------
-    mesh : str
-        Mesh preset (``coarse``, ``reference``, ``fine``).
-    freq_hz : sequence of float
-        Frequencies, Hz.
-    fields_dir : path-like, optional
-        Folder for VTU field snapshots (none written if ``None``).
-    snapshots_hz : sequence of float
-        Snapshot frequencies, Hz (the nearest sweep frequency is used).
-    sweep_options : mapping, optional
-        Passed to :meth:`vibroacoustic.glider_sweep.GliderSweep.run` (``checkpoint_dir``,
-        ``scheduler``, ``n_workers``, ``method``, ``tol``).
-    """
-    results = run_media(MEDIA, mesh, freq_hz, fields_dir=fields_dir, snapshots_hz=snapshots_hz,
-                        sweep_options=sweep_options)
-    panels = (
+def _panels(results, lumped):
+    return (
         acceleration_panel("air_vs_water_acceleration", "Wing acceleration, air vs water",
                            results),
         power_panel("air_vs_water_power", "Sound power level, air vs water", results),
         insertion_loss_panel("air_vs_water_insertion_loss", "Insertion loss, air vs water",
                              results),
     )
-    return StudyResult(NAME, panels, metadata(results, mesh, fields_dir=fields_dir))
+
+
+run = glider_study(NAME, MEDIA, _panels)

@@ -9,15 +9,7 @@ snapshots and the resolution limit.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from pathlib import Path
-from typing import Any
-
-from vibroacoustic.results import StudyResult
-
-from ._glider import FREQ_HZ, SNAPSHOTS_HZ, insertion_loss_panel, lumped_insertion_loss_curves, \
-    metadata, run_media
-from ._lumped_glider import lumped_glider
+from ._glider import glider_study, insertion_loss_panel, lumped_insertion_loss_curves
 
 __all__ = ["NAME", "DESCRIPTION", "MEDIA", "run"]
 
@@ -26,33 +18,13 @@ DESCRIPTION = "insertion loss of single- and two-stage isolation, in vacuo and i
 MEDIA = ("vacuum", "water")
 
 
-def run(mesh: str = "coarse", freq_hz: Sequence[float] = FREQ_HZ,
-        fields_dir: str | Path | None = None,
-        snapshots_hz: Sequence[float] = SNAPSHOTS_HZ,
-        sweep_options: Mapping[str, Any] | None = None) -> StudyResult:
-    """Sweep the glider in vacuum and water and return the panels.
-
-    Parameters
-    ----------
-    mesh : str
-        Mesh preset (``coarse``, ``reference``, ``fine``).
-    freq_hz : sequence of float
-        Frequencies, Hz.
-    fields_dir : path-like, optional
-        Folder for VTU field snapshots (none written if ``None``).
-    snapshots_hz : sequence of float
-        Snapshot frequencies, Hz (the nearest sweep frequency is used).
-    sweep_options : mapping, optional
-        Passed to :meth:`vibroacoustic.glider_sweep.GliderSweep.run` (``checkpoint_dir``,
-        ``scheduler``, ``n_workers``, ``method``, ``tol``).
-    """
-    results = run_media(MEDIA, mesh, freq_hz, fields_dir=fields_dir, snapshots_hz=snapshots_hz,
-                        sweep_options=sweep_options)
-    lumped = lumped_glider()
+def _panels(results, lumped):
     freq = results["vacuum"].freq_hz
-    panels = (
+    return (
         insertion_loss_panel("fig17a", "Fig. 17a: in vacuo", {"vacuum": results["vacuum"]},
                              extra=lumped_insertion_loss_curves(lumped, freq)),
         insertion_loss_panel("fig17b", "Fig. 17b: in water", {"water": results["water"]}),
     )
-    return StudyResult(NAME, panels, metadata(results, mesh, lumped, fields_dir))
+
+
+run = glider_study(NAME, MEDIA, _panels, lumped=True)
