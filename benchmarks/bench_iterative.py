@@ -31,6 +31,10 @@ set-up and solve, and the estimate (fill model of
 plus Krylov vectors for iterative). It also prints what
 :func:`~vibroacoustic.solve.iterative.choose_solver` picks with the memory available now.
 
+Where :func:`~vibroacoustic.solve.iterative.choose_solver` finds that the factorisation
+does not fit in memory (the ``fine`` glider in vacuo: 20.7 GB estimated), the direct row is
+skipped and the error against direct is ``nan``.
+
 A row whose FGMRES did not reach ``tol`` within ``--maxiter`` shows the iterations run,
 "(not converged)", and the residual reached; its error against direct is not available.
 
@@ -38,6 +42,7 @@ A row whose FGMRES did not reach ``tol`` within ``--maxiter`` shows the iteratio
     python benchmarks/bench_iterative.py --cube-points 27   # the 149 k-DOF cube
     python benchmarks/bench_iterative.py --skip-glider --shifts 1-0.5j 1-1j
     python benchmarks/bench_iterative.py --cases glider-water   # = --skip-glider --skip-cube
+    python benchmarks/bench_iterative.py --cases glider --sizing fine --glider-hz 100
     python benchmarks/bench_iterative.py --cases glider-water --water-fluid-shifts 1-0.5j 1-1j
 """
 
@@ -127,7 +132,7 @@ def run_direct(case: str, point: str, a: sp.csr_matrix, b: np.ndarray) -> tuple[
 
 
 def run_iterative(case: str, point: str, label: str, a: sp.csr_matrix, b: np.ndarray,
-                  build, reference: np.ndarray, args: argparse.Namespace) -> Row:
+                  build, reference: np.ndarray | None, args: argparse.Namespace) -> Row:
     with PeakMemory() as mem:
         start = time.perf_counter()
         p = build()
@@ -138,7 +143,8 @@ def run_iterative(case: str, point: str, label: str, a: sp.csr_matrix, b: np.nda
             x = solver.solve(b)
             its = str(solver.iterations[0])
             residual = solver.residuals[0]
-            error = float(np.linalg.norm(x - reference) / np.linalg.norm(reference))
+            error = (float("nan") if reference is None else
+                     float(np.linalg.norm(x - reference) / np.linalg.norm(reference)))
         except RuntimeError as err:
             # The solver records the iterations and the true residual reached before it
             # raises: report those (the solution itself is not returned).
@@ -167,8 +173,10 @@ def glider_rows(args: argparse.Namespace) -> list[Row]:
         a = operator(omega)
         choice = choose_solver(a)
         print(f"  choose_solver at {f:g} Hz: {choice.reason}")
-        row, x = run_direct("glider", f"{f:g} Hz", a, b)
-        rows.append(row)
+        x = None  # no direct reference where the factorisation does not fit (fine)
+        if choice.kind == "direct":
+            row, x = run_direct("glider", f"{f:g} Hz", a, b)
+            rows.append(row)
         for shift in args.structure_shifts:
             s = complex(shift)
             rows.append(run_iterative(
