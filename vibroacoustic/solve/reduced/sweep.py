@@ -104,7 +104,8 @@ class _Projection:
         # A_q^H per term, or None where A_q is Hermitian (most terms: stiffness and mass
         # blocks, real and symmetric); then V^H A_q V is Hermitian too and its new rows
         # are the conjugate transpose of its new columns, which halves the sparse products.
-        self.adjoints = [None if _is_hermitian(m) else sp.csr_matrix(m.conj().T)
+        # A real A_q^H is a transposed view of A_q (no copy of the largest terms).
+        self.adjoints = [None if _is_hermitian(m) else (m.conj() if m.dtype.kind == "c" else m).T
                          for m in operator.matrices]
         self.scaled_sketch = sketch @ sp.diags(row_scale)  # S D
         self.sketched_rhs = self.scaled_sketch @ rhs
@@ -458,7 +459,8 @@ def reduced_sweep(operator: AffineOperator, rhs: np.ndarray,
     metadata = {
         "method": "multi-point moment matching (compact infinite Arnoldi), Galerkin "
                   "projection, greedy on the sketched relative residual",
-        "tol": tol, "output_weighted": rows is not None, "n_moments": n_moments, "max_points": max_points,
+        "tol": tol, "output_weighted": rows is not None, "n_moments": n_moments,
+        "max_points": max_points,
         "sketch_size": int(projection.scaled_sketch.shape[0]), "seed": seed,
         "n": n, "basis_size": projection.size, "n_frequencies": int(freqs.size),
         "expansion_hz": [p / (2 * np.pi) for p in points],
