@@ -37,12 +37,74 @@ I_OMEGA = Coefficient("i omega", lambda omega: 1j * omega)
 
 
 def _pattern_keys(matrix: sp.csr_matrix) -> np.ndarray:
-    coo = matrix.tocoo()
-    return coo.row.astype(np.int64) * matrix.shape[1] + coo.col
+    """``row * n_cols + col`` of every stored entry, in CSR order (sorted if canonical)."""
+    rows = np.repeat(np.arange(matrix.shape[0], dtype=np.int64), np.diff(matrix.indptr))
+    return rows * matrix.shape[1] + matrix.indices
+
+
+def _canonical(matrix: sp.spmatrix) -> sp.csr_matrix:
+    out = sp.csr_matrix(matrix)
+    out.sum_duplicates()  # also sorts the indices
+    return out
+
+
+def _same_pattern(a: sp.csr_matrix, b: sp.csr_matrix) -> bool:
+    return (a.nnz == b.nnz and np.array_equal(a.indptr, b.indptr)
+            and np.array_equal(a.indices, b.indices))
+
+
+def _union(matrices: Sequence[sp.csr_matrix]) -> tuple[sp.csr_matrix, list[np.ndarray | None]]:
+    """The union of the sparsity patterns, and where each matrix's entries sit in it
+    (``None``: the matrix has the union's pattern)."""
+    first = matrices[0]
+    if all(_same_pattern(first, m) for m in matrices[1:]):
+        pattern = sp.csr_matrix((np.ones(first.nnz, dtype=np.int8), first.indices,
+                                 first.indptr), shape=first.shape)
+        return pattern, [None] * len(matrices)
+    coo = [m.tocoo() for m in matrices]
+    rows = np.concatenate([c.row for c in coo])
+    cols = np.concatenate([c.col for c in coo])
+    pattern = sp.coo_matrix((np.ones(rows.size, dtype=np.int8), (rows, cols)),
+                            shape=first.shape).tocsr()
+    pattern.sum_duplicates()
+    keys = _pattern_keys(pattern)
+    index = np.int32 if pattern.nnz < np.iinfo(np.int32).max else np.int64
+    positions: list[np.ndarray | None] = []
+    for m in matrices:
+        positions.append(None if _same_pattern(pattern, m)
+                         else np.searchsorted(keys, _pattern_keys(m)).astype(index))
+    return pattern, positions
+
+
+def _increasing(index: np.ndarray) -> bool:
+    return index.ndim == 1 and bool(np.all(index[1:] > index[:-1]))
+
+
+def _select(matrix: sp.csr_matrix, rows: np.ndarray, cols: np.ndarray) -> sp.csr_matrix:
+    """``matrix[rows][:, cols]``; for increasing ``rows`` and ``cols`` (e.g. free DOFs) by
+    filtering the stored entries, which keeps them sorted and is several times faster."""
+    if not (_increasing(rows) and _increasing(cols)):
+        return _canonical(matrix[rows][:, cols])
+    new_row = np.full(matrix.shape[0], -1, dtype=np.int64)
+    new_row[rows] = np.arange(rows.size)
+    new_col = np.full(matrix.shape[1], -1, dtype=np.int64)
+    new_col[cols] = np.arange(cols.size)
+    counts = np.diff(matrix.indptr)
+    r = np.repeat(new_row, counts)
+    c = new_col[matrix.indices]
+    keep = (r >= 0) & (c >= 0)
+    indptr = np.zeros(rows.size + 1, dtype=np.int64)
+    np.cumsum(np.bincount(r[keep], minlength=rows.size), out=indptr[1:])
+    return sp.csr_matrix((matrix.data[keep], c[keep], indptr), shape=(rows.size, cols.size))
 
 
 class AffineOperator:
     """``A(omega) = sum_j f_j(omega) A_j`` with the ``A_j`` on one common sparsity pattern.
+
+    Each term keeps its own sparsity (the reduced sweep projects them one by one); the
+    union of their patterns is the pattern of ``A(omega)``, and each term stores where its
+    entries sit in it, so evaluating ``A(omega)`` costs the terms' entries, not the number
+    of terms times the union.
 
     Parameters
     ----------
@@ -57,20 +119,9 @@ class AffineOperator:
         if len(shapes) != 1:
             raise ValueError(f"matrices of an affine operator must share one shape, got {shapes}")
         self.coefficients = tuple(c for c, _ in terms)
-        self.matrices = tuple(sp.csr_matrix(m) for _, m in terms)
-        for m in self.matrices:
-            m.sum_duplicates()
-            m.sort_indices()
+        self.matrices = tuple(_canonical(m) for _, m in terms)
         self.shape = self.matrices[0].shape
-        pattern = sum(abs(m) for m in self.matrices).tocsr()
-        pattern.sum_duplicates()
-        pattern.sort_indices()
-        self._pattern = pattern
-        keys = _pattern_keys(pattern)
-        dtype = np.result_type(*(m.dtype for m in self.matrices), np.float64)
-        self._data = np.zeros((len(self.matrices), pattern.nnz), dtype=dtype)
-        for j, m in enumerate(self.matrices):
-            self._data[j, np.searchsorted(keys, _pattern_keys(m))] = m.tocoo().data
+        self._pattern, self._positions = _union(self.matrices)
 
     @property
     def labels(self) -> tuple[str, ...]:
@@ -88,14 +139,21 @@ class AffineOperator:
 
     def __call__(self, omega: float) -> sp.csr_matrix:
         """``A(omega)`` as a CSR matrix (a weighted sum of stored arrays: no assembly)."""
-        data = self.coefficient_values(omega) @ self._data
+        values = self.coefficient_values(omega)
+        data = np.zeros(self._pattern.nnz, dtype=np.result_type(values, *self.matrices))
+        for value, matrix, where in zip(values, self.matrices, self._positions):
+            if where is None:
+                data += value * matrix.data
+            else:
+                data[where] += value * matrix.data
         return sp.csr_matrix((data, self._pattern.indices, self._pattern.indptr),
                              shape=self.shape)
 
     def submatrix(self, rows: np.ndarray, cols: np.ndarray) -> AffineOperator:
         """The operator restricted to ``rows`` x ``cols`` (e.g. free DOFs), term by term."""
-        return AffineOperator([(c, m[rows][:, cols]) for c, m in zip(self.coefficients,
-                                                                     self.matrices)])
+        rows, cols = np.asarray(rows), np.asarray(cols)
+        return AffineOperator([(c, _select(m, rows, cols)) for c, m in zip(self.coefficients,
+                                                                           self.matrices)])
 
     def scaled(self, rows: np.ndarray, cols: np.ndarray) -> AffineOperator:
         """``diag(rows) A(omega) diag(cols)``, term by term."""

@@ -11,7 +11,9 @@ mass ``M_s``. Materials then enter as scalars,
 
 so changing a ring's rubber (hardness, Poisson ratio, loss factor) or making a ring
 aluminium re-uses every matrix. The harmonic operator is the affine
-``A(omega) = K - omega^2 M``.
+``A(omega) = K - omega^2 M``. The matrices are those of the forms; they are computed as
+batched element matrices (:mod:`vibroacoustic.system.elasticity_blocks`), 4-5x faster than
+form-by-form assembly on the reference glider.
 
 Subdomains listed in ``mixed`` use the locking-free Taylor-Hood P2/P1 form of
 :mod:`vibroacoustic.physics.elasticity` instead: a P1 field ``p = lambda div u`` on their
@@ -32,7 +34,6 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
@@ -40,16 +41,9 @@ from skfem import Basis, ElementTetP1, ElementTetP2, ElementVector, FacetBasis, 
 from skfem.mesh import Mesh
 
 from ..materials import SolidMaterial
-from ..physics.elasticity import (
-    body_force,
-    divergence_form,
-    mass_form,
-    pressure_divergence_form,
-    pressure_mass_form,
-    shear_form,
-    surface_traction,
-)
+from ..physics.elasticity import body_force, surface_traction
 from .affine import MINUS_OMEGA_SQUARED, ONE, AffineOperator
+from .elasticity_blocks import SubdomainMatrices, assemble_subdomain_matrices
 
 __all__ = ["StructuralModel", "SubdomainMatrices", "WHOLE_MESH"]
 
@@ -57,21 +51,6 @@ logger = logging.getLogger(__name__)
 
 #: Subdomain name that stands for every element of a mesh without volume groups.
 WHOLE_MESH = "all"
-
-
-@dataclass(frozen=True)
-class SubdomainMatrices:
-    """The material-free matrices of one subdomain (global DOF numbering).
-
-    ``divergence`` is ``None`` for a mixed subdomain, which has ``coupling`` ``B``
-    (pressure x displacement) and ``pressure_mass`` instead.
-    """
-
-    divergence: sp.csr_matrix | None
-    shear: sp.csr_matrix
-    mass: sp.csr_matrix
-    coupling: sp.csr_matrix | None = None
-    pressure_mass: sp.csr_matrix | None = None
 
 
 def _subdomain_elements(mesh: Mesh) -> dict[str, np.ndarray]:
@@ -148,19 +127,9 @@ class StructuralModel:
         n_p = 0 if self.pressure_basis is None else self.pressure_basis.N
         self._n_u, self._n = n_u, n_u + n_p
         start = time.perf_counter()
-        self.blocks: dict[str, SubdomainMatrices] = {}
-        for name in materials:
-            sub = Basis(mesh, element, intorder=intorder, elements=groups[name])
-            if name in self.mixed:
-                psub = Basis(mesh, ElementTetP1(), intorder=intorder, elements=groups[name])
-                self.blocks[name] = SubdomainMatrices(
-                    None, shear_form.assemble(sub), mass_form.assemble(sub),
-                    pressure_divergence_form.assemble(sub, psub),
-                    pressure_mass_form.assemble(psub))
-            else:
-                self.blocks[name] = SubdomainMatrices(
-                    divergence_form.assemble(sub), shear_form.assemble(sub),
-                    mass_form.assemble(sub))
+        self.blocks: dict[str, SubdomainMatrices] = assemble_subdomain_matrices(
+            self.basis, {name: groups[name] for name in materials}, self.mixed,
+            self.pressure_basis)
         self.assembly_time_s = time.perf_counter() - start
         # DOFs touched by no structural element (e.g. inside a fluid) are not unknowns.
         dofs = [np.unique(self.basis.element_dofs)]
