@@ -213,3 +213,22 @@ def test_factorizer_hook_is_used_once_per_expansion_point():
     plain = reduced_sweep(op, b, FREQS[::10], backend="superlu")
     assert len(calls) == hooked.metadata["factorizations"]
     assert np.array_equal(hooked.coordinates, plain.coordinates)
+
+
+@pytest.mark.parametrize("layout", ["csr", "transposed view", "complex matrix"])
+@pytest.mark.parametrize("shape", [(30,), (30, 4)])
+def test_sparse_times_equals_scipy(layout, shape):
+    """The real-view product equals scipy's complex one to rounding: the same products,
+    summed in the same order, so the difference is 0 or one ulp (tolerance 1e-14)."""
+    from vibroacoustic.solve.reduced.products import sparse_times
+
+    rng = np.random.default_rng(7)
+    a = sp.random(30, 30, density=0.2, random_state=8, format="csr")
+    if layout == "transposed view":
+        a = a.T
+    elif layout == "complex matrix":
+        a = a * (1 - 0.5j)
+    x = rng.standard_normal(shape) + 1j * rng.standard_normal(shape)
+    out = sparse_times(a, x)
+    assert out.shape == shape and out.dtype == np.complex128
+    np.testing.assert_allclose(out, a @ x, rtol=1e-14, atol=1e-14)

@@ -34,6 +34,7 @@ import numpy as np
 
 from ...system.affine import AffineOperator
 from ..direct import Factorization
+from .products import sparse_times
 from .taylor import taylor_coefficients
 
 __all__ = ["MomentBasis", "moment_basis"]
@@ -122,11 +123,15 @@ def moment_basis(operator: AffineOperator, rhs: np.ndarray, omega0: float,
     for j in range(n_moments - 1):
         c = arnoldi[j]  # (m_j, j + 1): block i of v_j is store[:, :m_j] @ c[:, i]
         m_j = c.shape[0]
+        # sum_q A_q U w_q with w_q = sum_i a_{q,i} c[:, i-1]: one product U [w_q ...].
+        weights = [(q, c @ aq[: j + 1]) for q, aq in terms]
+        weights = [(q, w) for q, w in weights if np.any(w)]
         force = np.zeros(x0.size, dtype=complex)
-        for q, aq in terms:
-            weights = c @ aq[: j + 1]  # sum_i a_{q,i} c[:, i-1]
-            if np.any(weights):
-                force += operator.matrices[q] @ (store[:, :m_j] @ weights)
+        if weights:
+            combined = np.ascontiguousarray(
+                (store[:, :m_j] @ np.column_stack([w for _, w in weights])).T)
+            for (q, _), u in zip(weights, combined):
+                force += sparse_times(operator.matrices[q], u)
         y = -factorization.solve(force)
         solves += 1
         scale = np.linalg.norm(y)

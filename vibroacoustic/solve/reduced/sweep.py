@@ -46,6 +46,7 @@ from ...checkpoint import CheckpointStore, fingerprint
 from ...system.affine import AffineOperator
 from ..direct import factorize
 from .krylov import moment_basis
+from .products import sparse_times
 from .sketch import sparse_sign_embedding
 
 __all__ = ["ReducedSweepResult", "reduced_sweep", "check_against_direct"]
@@ -107,7 +108,19 @@ class _Projection:
         # A real A_q^H is a transposed view of A_q (no copy of the largest terms).
         self.adjoints = [None if _is_hermitian(m) else (m.conj() if m.dtype.kind == "c" else m).T
                          for m in operator.matrices]
+        # Rows where each A_q has entries (PML and fluid terms touch a fraction of the
+        # unknowns): the dense products with the basis need only those rows of A_q N.
+        # Terms with the same rows share one gather of the basis rows.
+        groups: dict[bytes, list[int]] = {}
+        rows = [_stored_rows(m) for m in operator.matrices]
+        for q_, r in enumerate(rows):
+            groups.setdefault(b"all" if isinstance(r, slice) else r.tobytes(), []).append(q_)
+        self.row_groups = [(rows[members[0]], members) for members in groups.values()]
+        self.adjoint_rows = [None if a is None else _stored_rows(sp.csr_matrix(a))
+                             for a in self.adjoints]
         self.scaled_sketch = sketch @ sp.diags(row_scale)  # S D
+        self.row_sketches = [self.scaled_sketch[:, r] for r in rows]
+        self._theta: tuple[bytes, np.ndarray] | None = None
         self.sketched_rhs = self.scaled_sketch @ rhs
         n = rhs.size
         self.basis = np.zeros((n, 0), dtype=complex)
@@ -148,14 +161,14 @@ class _Projection:
         longest = np.linalg.norm(w, axis=0).max()
         for _ in range(2):
             if old.shape[1]:
-                w -= old @ (old.conj().T @ w)
+                w -= old @ _adjoint_times(old, w)
         q, r, _ = scipy.linalg.qr(w, mode="economic", pivoting=True)
         keep = np.abs(np.diag(r)) > drop * longest
         if not np.any(keep):
             return 0
         block = q[:, keep]
         if old.shape[1]:
-            block -= old @ (old.conj().T @ block)
+            block -= old @ _adjoint_times(old, block)
             block, _ = np.linalg.qr(block)
         k_old, k_new = old.shape[1], block.shape[1]
         k = k_old + k_new
@@ -163,19 +176,27 @@ class _Projection:
         reduced[:, :k_old, :k_old] = self.reduced
         sketched = np.zeros((self.n_terms, self.sketched.shape[1], k), dtype=complex)
         sketched[:, :, :k_old] = self.sketched
-        old_h = old.conj().T
-        for q_, (matrix, adjoint) in enumerate(zip(self.operator.matrices, self.adjoints)):
-            product = matrix @ block                   # A_q N
-            reduced[q_, :k_old, k_old:] = old_h @ product
-            if adjoint is None:                        # N^H A_q V_old = (V_old^H A_q N)^H
-                reduced[q_, k_old:, :k_old] = reduced[q_, :k_old, k_old:].conj().T
-            else:                                      # (V_old^H A_q^H N)^H
-                reduced[q_, k_old:, :k_old] = (old_h @ (adjoint @ block)).conj().T
-            reduced[q_, k_old:, k_old:] = block.conj().T @ product
-            sketched[q_, :, k_old:] = self.scaled_sketch @ product
+        matrices = self.operator.matrices
+        # V^H P as conj(V^T conj(P)), as in _adjoint_times.
+        for rows, members in self.row_groups:
+            old_rows, block_rows = old[rows], block[rows]
+            for q_ in members:
+                product = sparse_times(matrices[q_], block)[rows]     # A_q N, stored rows
+                conj_product = product.conj()
+                reduced[q_, :k_old, k_old:] = (old_rows.T @ conj_product).conj()
+                reduced[q_, k_old:, k_old:] = (block_rows.T @ conj_product).conj()
+                sketched[q_, :, k_old:] = sparse_times(self.row_sketches[q_], product)
+                adjoint = self.adjoints[q_]
+                if adjoint is None:                  # N^H A_q V_old = (V_old^H A_q N)^H
+                    reduced[q_, k_old:, :k_old] = reduced[q_, :k_old, k_old:].conj().T
+                else:                                # (V_old^H A_q^H N)^H
+                    adj_rows = self.adjoint_rows[q_]
+                    adj_product = sparse_times(adjoint, block)[adj_rows]
+                    reduced[q_, k_old:, :k_old] = (old[adj_rows].T @ adj_product.conj()).T
+            del old_rows, block_rows
         self.reduced, self.sketched = reduced, sketched
         self.basis = np.column_stack([old, block])
-        self.reduced_rhs = self.basis.conj().T @ self.rhs
+        self.reduced_rhs = _adjoint_times(self.basis, self.rhs)
         return k_new
 
     def solve(self, omegas: np.ndarray, chunk: int = 64) -> tuple[np.ndarray, np.ndarray]:
@@ -184,10 +205,15 @@ class _Projection:
         coords = np.zeros((k, n_f), dtype=complex)
         indicator = np.zeros(n_f)
         sketched_norm = np.linalg.norm(self.sketched_rhs)
-        theta = np.array([self.operator.coefficient_values(float(w)) for w in omegas])
+        key = omegas.tobytes()
+        if self._theta is None or self._theta[0] != key:   # the same frequencies each call
+            self._theta = (key, np.array([self.operator.coefficient_values(float(w))
+                                          for w in omegas]))
+        theta = self._theta[1]
+        flat = self.reduced.reshape(self.n_terms, k * k)
         for lo in range(0, n_f, chunk):
             t = theta[lo:lo + chunk]                                   # (c, Q)
-            matrices = np.einsum("fq,qij->fij", t, self.reduced)
+            matrices = (t @ flat).reshape(t.shape[0], k, k)
             rhs = np.broadcast_to(self.reduced_rhs, (t.shape[0], k))[..., None]
             y = np.linalg.solve(matrices, rhs)[..., 0]                 # (c, k)
             coords[:, lo:lo + chunk] = y.T
@@ -197,6 +223,18 @@ class _Projection:
             scale = sketched_norm + np.linalg.norm(terms, axis=2).sum(axis=1)
             indicator[lo:lo + chunk] = np.linalg.norm(residual, axis=1) / scale
         return coords, indicator
+
+def _adjoint_times(basis: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``basis^H x`` as ``conj(basis^T conj(x))``: conjugates the thin ``x``, never a copy
+    of the ``n x k`` basis."""
+    return (basis.T @ x.conj()).conj()
+
+
+def _stored_rows(matrix: sp.csr_matrix) -> np.ndarray | slice:
+    """Indices of the rows with stored entries, or ``slice(None)`` when that is most."""
+    rows = np.flatnonzero(np.diff(matrix.indptr))
+    return slice(None) if rows.size > 0.9 * matrix.shape[0] else rows
+
 
 def _is_hermitian(matrix: sp.spmatrix, rtol: float = 1e-12, floor: float = 1e-14) -> bool:
     """``A == A^H`` to rounding: ``|A_ij - conj(A_ji)| <= rtol (|A_ij| + |A_ji|) + floor
