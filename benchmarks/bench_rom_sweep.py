@@ -119,6 +119,8 @@ def main() -> None:
         "n_frequencies": int(freqs.size), "rom_wall_s": meta["wall_time_s"],
         "rom_factorization_equivalents": round(meta["wall_time_s"] / factor_s, 2),
         "rom_factorizations": meta["factorizations"], "rom_solves": meta["solves"],
+        "rom_factor_time_s": round(sum(meta["factor_time_s"]), 2),
+        "rom_moment_time_s": round(sum(meta["moment_time_s"]), 2),
         "basis_size": meta["basis_size"], "expansion_hz": meta["expansion_hz"],
         "converged": meta["converged"], "max_indicator": meta["max_indicator"],
         "checked_hz": check["freq_hz"], "db_error": [e[0] for e in check["db_error"]],
