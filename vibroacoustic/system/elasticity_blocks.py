@@ -59,16 +59,23 @@ class SubdomainMatrices:
     pressure_mass: sp.csr_matrix | None = None
 
 
-def _check_basis(basis: Basis, element_type: type, what: str) -> None:
+def _check_vector_basis(basis: Basis) -> None:
     elem = basis.elem
-    inner = elem.elem if isinstance(elem, ElementVector) else None
-    ok = (isinstance(elem, ElementVector) and isinstance(inner, ElementTetP2)
-          and elem.dim == _DIM) if element_type is ElementVector else isinstance(elem,
-                                                                                 element_type)
-    if not ok:
-        raise ValueError(f"{what}={type(elem).__name__} is not allowed: must be "
-                         + ("ElementVector(ElementTetP2()) in 3-D" if element_type
-                            is ElementVector else element_type.__name__))
+    if not (isinstance(elem, ElementVector) and isinstance(elem.elem, ElementTetP2)
+            and elem.dim == _DIM):
+        raise ValueError(f"basis.elem={type(elem).__name__} is not allowed: must be "
+                         "ElementVector(ElementTetP2()) in 3-D")
+
+
+def _check_pressure_basis(pressure_basis: Basis | None, basis: Basis) -> None:
+    if pressure_basis is None:
+        raise ValueError("pressure_basis=None is not allowed with mixed subdomains")
+    if not isinstance(pressure_basis.elem, ElementTetP1):
+        raise ValueError(f"pressure_basis.elem={type(pressure_basis.elem).__name__} is not "
+                         "allowed: must be ElementTetP1")
+    if pressure_basis.X.shape != basis.X.shape or not np.allclose(pressure_basis.X, basis.X):
+        raise ValueError("pressure_basis must use basis's quadrature points: build both "
+                         "with the same intorder")
 
 
 def _positions(basis: Basis, elements: np.ndarray, name: str, what: str) -> np.ndarray:
@@ -120,8 +127,9 @@ class _NodeBlockPattern:
         first = np.flatnonzero(np.concatenate(([True], keys[1:] != keys[:-1])))
         self.starts = first
         unique = keys[first]
-        self.indices = (unique % n_s).astype(np.int32)
-        self.indptr = np.searchsorted(unique // n_s, np.arange(n_s + 1)).astype(np.int32)
+        index = np.int32 if unique.size < np.iinfo(np.int32).max else np.int64
+        self.indices = (unique % n_s).astype(index)
+        self.indptr = np.searchsorted(unique // n_s, np.arange(n_s + 1)).astype(index)
         self.shape = (n_u, n_u)
 
     def csr(self, values: np.ndarray) -> sp.csr_matrix:
@@ -185,19 +193,13 @@ def assemble_subdomain_matrices(basis: Basis, groups: Mapping[str, np.ndarray],
         Real CSR matrices, ``(N_u, N_u)`` with ``N_u = basis.N``; ``coupling`` is
         ``(N_p, N_u)`` and ``pressure_mass`` ``(N_p, N_p)`` with ``N_p = pressure_basis.N``.
     """
-    _check_basis(basis, ElementVector, "basis.elem")
+    _check_vector_basis(basis)
     unknown = sorted(set(mixed) - set(groups))
     if unknown:
         raise ValueError(f"mixed={list(mixed)!r} names subdomain(s) {unknown} not in groups: "
                          f"it has {sorted(groups)}")
     if mixed:
-        if pressure_basis is None:
-            raise ValueError("pressure_basis=None is not allowed with mixed subdomains")
-        _check_basis(pressure_basis, ElementTetP1, "pressure_basis.elem")
-        if pressure_basis.X.shape != basis.X.shape or not np.allclose(pressure_basis.X,
-                                                                      basis.X):
-            raise ValueError("pressure_basis must use basis's quadrature points: build both "
-                             "with the same intorder")
+        _check_pressure_basis(pressure_basis, basis)
     n_u = basis.N
     n_p = 0 if pressure_basis is None else pressure_basis.N
     out: dict[str, SubdomainMatrices] = {}
