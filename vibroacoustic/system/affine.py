@@ -140,7 +140,8 @@ class AffineOperator:
     def __call__(self, omega: float) -> sp.csr_matrix:
         """``A(omega)`` as a CSR matrix (a weighted sum of stored arrays: no assembly)."""
         values = self.coefficient_values(omega)
-        data = np.zeros(self._pattern.nnz, dtype=np.result_type(values, *self.matrices))
+        dtype = np.result_type(values, *(m.dtype for m in self.matrices))
+        data = np.zeros(self._pattern.nnz, dtype=dtype)
         for value, matrix, where in zip(values, self.matrices, self._positions):
             if where is None:
                 data += value * matrix.data

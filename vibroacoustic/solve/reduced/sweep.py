@@ -115,11 +115,16 @@ class _Projection:
         rows = [_stored_rows(m) for m in operator.matrices]
         for q_, r in enumerate(rows):
             groups.setdefault(b"all" if isinstance(r, slice) else r.tobytes(), []).append(q_)
-        self.row_groups = [(rows[members[0]], members) for members in groups.values()]
-        self.adjoint_rows = [None if a is None else _stored_rows(sp.csr_matrix(a))
-                             for a in self.adjoints]
+        # The rows of A_q^H with entries are the columns of A_q with entries.
+        self.adjoint_rows = [None if a is None else _stored_rows(m, columns=True)
+                             for m, a in zip(operator.matrices, self.adjoints)]
         self.scaled_sketch = sketch @ sp.diags(row_scale)  # S D
-        self.row_sketches = [self.scaled_sketch[:, r] for r in rows]
+        # (rows, the sketch's columns on those rows, the terms)
+        self.row_groups = []
+        for members in groups.values():
+            r = rows[members[0]]
+            columns = self.scaled_sketch if isinstance(r, slice) else self.scaled_sketch[:, r]
+            self.row_groups.append((r, columns, members))
         self._theta: tuple[bytes, np.ndarray] | None = None
         self.sketched_rhs = self.scaled_sketch @ rhs
         n = rhs.size
@@ -178,14 +183,14 @@ class _Projection:
         sketched[:, :, :k_old] = self.sketched
         matrices = self.operator.matrices
         # V^H P as conj(V^T conj(P)), as in _adjoint_times.
-        for rows, members in self.row_groups:
+        for rows, row_sketch, members in self.row_groups:
             old_rows, block_rows = old[rows], block[rows]
             for q_ in members:
                 product = sparse_times(matrices[q_], block)[rows]     # A_q N, stored rows
                 conj_product = product.conj()
                 reduced[q_, :k_old, k_old:] = (old_rows.T @ conj_product).conj()
                 reduced[q_, k_old:, k_old:] = (block_rows.T @ conj_product).conj()
-                sketched[q_, :, k_old:] = sparse_times(self.row_sketches[q_], product)
+                sketched[q_, :, k_old:] = sparse_times(row_sketch, product)
                 adjoint = self.adjoints[q_]
                 if adjoint is None:                  # N^H A_q V_old = (V_old^H A_q N)^H
                     reduced[q_, k_old:, :k_old] = reduced[q_, :k_old, k_old:].conj().T
@@ -230,10 +235,13 @@ def _adjoint_times(basis: np.ndarray, x: np.ndarray) -> np.ndarray:
     return (basis.T @ x.conj()).conj()
 
 
-def _stored_rows(matrix: sp.csr_matrix) -> np.ndarray | slice:
-    """Indices of the rows with stored entries, or ``slice(None)`` when that is most."""
-    rows = np.flatnonzero(np.diff(matrix.indptr))
-    return slice(None) if rows.size > 0.9 * matrix.shape[0] else rows
+def _stored_rows(matrix: sp.csr_matrix, columns: bool = False) -> np.ndarray | slice:
+    """Indices of the rows (or columns) with stored entries, or ``slice(None)`` when that
+    is most of them."""
+    n = matrix.shape[1 if columns else 0]
+    counts = np.bincount(matrix.indices, minlength=n) if columns else np.diff(matrix.indptr)
+    touched = np.flatnonzero(counts)
+    return slice(None) if touched.size > 0.9 * n else touched
 
 
 def _is_hermitian(matrix: sp.spmatrix, rtol: float = 1e-12, floor: float = 1e-14) -> bool:
