@@ -125,7 +125,6 @@ class _Projection:
             r = rows[members[0]]
             columns = self.scaled_sketch if isinstance(r, slice) else self.scaled_sketch[:, r]
             self.row_groups.append((r, columns, members))
-        self._theta: tuple[bytes, np.ndarray] | None = None
         self.sketched_rhs = self.scaled_sketch @ rhs
         n = rhs.size
         self.basis = np.zeros((n, 0), dtype=complex)
@@ -204,17 +203,14 @@ class _Projection:
         self.reduced_rhs = _adjoint_times(self.basis, self.rhs)
         return k_new
 
-    def solve(self, omegas: np.ndarray, chunk: int = 64) -> tuple[np.ndarray, np.ndarray]:
-        """Reduced coordinates ``y`` (k, n_f) and the sketched relative residual (n_f,)."""
-        k, n_f = self.size, omegas.size
+    def solve(self, theta: np.ndarray, chunk: int = 64) -> tuple[np.ndarray, np.ndarray]:
+        """Reduced coordinates ``y`` (k, n_f) and the sketched relative residual (n_f,), at
+        the frequencies whose coefficient values ``f_q(omega)`` are the rows of ``theta``
+        (n_f, Q)."""
+        k, n_f = self.size, theta.shape[0]
         coords = np.zeros((k, n_f), dtype=complex)
         indicator = np.zeros(n_f)
         sketched_norm = np.linalg.norm(self.sketched_rhs)
-        key = omegas.tobytes()
-        if self._theta is None or self._theta[0] != key:   # the same frequencies each call
-            self._theta = (key, np.array([self.operator.coefficient_values(float(w))
-                                          for w in omegas]))
-        theta = self._theta[1]
         flat = self.reduced.reshape(self.n_terms, k * k)
         for lo in range(0, n_f, chunk):
             t = theta[lo:lo + chunk]                                   # (c, Q)
@@ -452,6 +448,8 @@ def reduced_sweep(operator: AffineOperator, rhs: np.ndarray,
                     store.folder)
     earlier_s = float(log["elapsed_s"])
     points, history = log["points"], log["history"]
+    # f_q(omega) at every output frequency, for the reduced solves of every iteration.
+    theta = np.array([operator.coefficient_values(float(w)) for w in omegas])
     omega_p = first
     floor = False
     coords = np.zeros((0, omegas.size), dtype=complex)
@@ -470,7 +468,7 @@ def reduced_sweep(operator: AffineOperator, rhs: np.ndarray,
             log["moment_times"].append(moments.time_s)
             log["added"] = projection.extend(moments.vectors)
             points.append(omega_p)
-        coords, indicator = projection.solve(omegas)
+        coords, indicator = projection.solve(theta)
         if rows is not None:
             # ||z|| = ||y|| (orthonormal basis); the output part is a few rows of V y.
             part = np.linalg.norm(projection.basis[rows] @ coords, axis=0)
