@@ -14,6 +14,7 @@ arrays, one factorisation and one solve.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -21,12 +22,13 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
-from tqdm import tqdm
 
 from .. import _validate as check
 from ..conventions import angular_frequency
-from ..system.affine import AffineOperator
+from ..system import AffineLoad
+from ..system.affine import ONE, AffineOperator
 from .direct import factorize
+from .frequency import Direct, FrequencyProblem, Output, sweep
 
 __all__ = ["HarmonicProblem", "HarmonicSolution", "combine_prescribed"]
 
@@ -154,33 +156,51 @@ class HarmonicProblem:
         if d.size:
             rhs -= self._afd(omega) @ xd
         lu = factorize(self._aff(omega), backend=backend)
+        solution = self._solution(omega, lu.solve(rhs), lu.metadata)
+        return dataclasses.replace(solution, frequency_hz=freq)
+
+    def frequency_problem(self, output: Callable[[HarmonicSolution], Any], *,
+                          name: str = "harmonic") -> FrequencyProblem:
+        """This problem for the sweep engine: unknowns ``x_f``, load
+        ``b_f - A_fd(omega) x_d`` (affine in frequency, one term per term of ``A_fd``), and
+        one output ``output(solution)`` of the full :class:`HarmonicSolution`."""
+        f, d = self.free_dofs, self.prescribed_dofs
+        xd = self.prescribed_values
+        cases = xd.shape[1:]  # () for one load case, (k,) for k cases
+        load = self.load.reshape((-1,) + (1,) * len(cases))
+        terms = [(ONE, np.broadcast_to(load[f], (f.size,) + cases).astype(complex))]
+        if d.size:
+            afd = self._afd
+            terms += [(c, -(m @ xd)) for c, m in zip(afd.coefficients, afd.matrices)]
+
+        def evaluate(x_free: np.ndarray, omega: float) -> Any:
+            return output(self._solution(omega, x_free, "sweep"))
+
+        return FrequencyProblem(self._aff, AffineLoad(terms), {"output": Output(evaluate)},
+                                name=name)
+
+    def _solution(self, omega: float, x_free: np.ndarray, solver: Any) -> HarmonicSolution:
+        f, d = self.free_dofs, self.prescribed_dofs
+        xd = self.prescribed_values
+        cases = xd.shape[1:]
+        load = self.load.reshape((-1,) + (1,) * len(cases))
         x = np.zeros((self.operator.shape[0],) + cases, dtype=complex)
-        x[f] = lu.solve(rhs)
+        x[f] = x_free
         x[d] = xd
         reactions = (self._adf(omega) @ x[f] + self._add(omega) @ xd - load[d]
                      if d.size else np.zeros((0,) + cases, dtype=complex))
-        return HarmonicSolution(freq, x, reactions, lu.metadata)
+        return HarmonicSolution(omega / (2.0 * np.pi), x, reactions, solver)
 
     def sweep(self, frequencies_hz: Sequence[float],
               output: Callable[[HarmonicSolution], Any], *, backend: str = "auto",
               progress: bool = True) -> tuple[list[Any], dict[str, Any]]:
-        """Solve at each frequency and keep ``output(solution)`` only.
+        """Solve at each frequency (the sweep engine, direct method) and keep
+        ``output(solution)`` only.
 
-        Returns the outputs and the metadata of the last factorisation (with the summed
-        factor and solve times of all of them).
+        Returns the outputs and the metadata of the factorisations (back-end, options,
+        sizes, with the summed factor and solve times of all of them).
         """
         freqs = check.positive_array("frequencies_hz", frequencies_hz)
-        outputs = []
-        totals = {"factor_time_s": 0.0, "solve_time_s": 0.0}
-        meta: dict[str, Any] = {}
-        for freq in tqdm(freqs, desc="frequencies", unit="f", disable=not progress,
-                         leave=False):
-            sol = self.solve(float(freq), backend=backend)
-            outputs.append(output(sol))
-            meta = sol.solver
-            for key in totals:
-                totals[key] += meta[key]
-        meta = {**meta, "n_frequencies": int(freqs.size),
-                "total_factor_time_s": round(totals["factor_time_s"], 4),
-                "total_solve_time_s": round(totals["solve_time_s"], 4)}
-        return outputs, meta
+        result = sweep(self.frequency_problem(output), freqs, Direct(backend=backend),
+                       progress=progress)
+        return list(result["output"]), result.metadata["solver"]
