@@ -29,7 +29,7 @@ import numpy as np
 from skfem import Basis, ElementTetP1, ElementTetP2, ElementVector
 
 from geometry import names
-from vibroacoustic.glider_sweep import GliderSweep
+from vibroacoustic.models.glider import GliderSweep
 from vibroacoustic.physics.elasticity import (
     divergence_form,
     mass_form,

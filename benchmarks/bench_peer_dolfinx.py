@@ -1,7 +1,7 @@
 """Per-frequency peer: the in-vacuo glider response with DOLFINx 0.5.2 + PETSc MUMPS.
 
 What a conventional per-frequency finite-element code costs on the glider problem, on
-the same mesh, with the same weak form as :class:`vibroacoustic.glider_sweep.GliderSweep`
+the same mesh, with the same weak form as :class:`vibroacoustic.models.glider.GliderSweep`
 in vacuo:
 
 * P2 (quadratic) elasticity, free structure (no supports), isoparametric on ``tetra10``

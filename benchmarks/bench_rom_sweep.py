@@ -1,6 +1,6 @@
 """Benchmark: the reduced-order sweep against direct per-frequency solves on the glider.
 
-One configuration and medium of :class:`vibroacoustic.glider_sweep.GliderSweep`, on one
+One configuration and medium of :class:`vibroacoustic.models.glider.GliderSweep`, on one
 mesh, measured in one run:
 
 * the time of one full MUMPS factorisation of the system at the band's centre (the unit
@@ -30,7 +30,7 @@ from contextlib import contextmanager
 
 import numpy as np
 
-from vibroacoustic.glider_sweep import GliderSweep
+from vibroacoustic.models.glider import GliderSweep
 from vibroacoustic.results import atomic_write
 from vibroacoustic.solve import factorize
 from vibroacoustic.solve.reduced import check_against_direct, reduced_sweep

@@ -20,7 +20,7 @@ import time
 
 import numpy as np
 
-from vibroacoustic.glider_sweep import GliderSweep
+from vibroacoustic.models.glider import GliderSweep
 from vibroacoustic.results import atomic_write
 from vibroacoustic.solve import factorize
 from vibroacoustic.solve.reduced import reduced_sweep

@@ -1,12 +1,12 @@
 """Air vs water: wing acceleration and radiated sound power with air and water as the
 surrounding fluid (beyond the paper).
 
-Columns are ``<configuration>_<medium>``. Runs :class:`vibroacoustic.glider_sweep.GliderSweep`
+Columns are ``<configuration>_<medium>``. Runs :class:`vibroacoustic.models.glider.GliderSweep`
 for the media air and water; see ``studies/_glider.py`` for the frequency grid and the
 snapshots.
 
 Air's wavelength is 4.4 times shorter than water's, and the coarse mesh resolves it only
-to 488 Hz (:attr:`~vibroacoustic.glider_sweep.GliderSweep.resolved_frequency_hz`):
+to 488 Hz (:attr:`~vibroacoustic.models.glider.GliderSweep.resolved_frequency_hz`):
 above that the air curves are ``nan`` (blank in the plots, empty in the CSV), the panel
 titles say where they were cut, and ``metadata.json`` records ``resolved_frequency_hz``
 per medium. The ``reference`` preset sizes the fluid from each medium's own wavelength

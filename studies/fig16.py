@@ -1,6 +1,6 @@
 """Fig. 16: radiated sound power level of the glider in water.
 
-Columns are ``<configuration>_<medium>``. Runs :class:`vibroacoustic.glider_sweep.GliderSweep`
+Columns are ``<configuration>_<medium>``. Runs :class:`vibroacoustic.models.glider.GliderSweep`
 for the medium water; see ``studies/_glider.py`` for the frequency grid, the snapshots and
 the resolution limit.
 """

@@ -28,7 +28,7 @@ import pytest
 
 from regression.once import once_per_session
 from studies._lumped_glider import lumped_glider
-from vibroacoustic.glider_sweep import CONFIGURATIONS, GliderSweep
+from vibroacoustic.models.glider import CONFIGURATIONS, GliderSweep
 
 VACUUM_HZ = (10.0, 150.0, 200.0, 250.0, 300.0, 700.0, 1000.0, 1500.0, 2000.0)
 WATER_HZ = (150.0, 200.0, 300.0, 500.0, 700.0, 1000.0, 1250.0, 2000.0)

@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 import vibroacoustic.solve.reduced.sweep as reduced_module
-from vibroacoustic.glider_sweep import GliderSweep
+from vibroacoustic.models.glider import GliderSweep
 
 FREQS = np.linspace(100.0, 700.0, 8)
 

@@ -1,4 +1,4 @@
-"""The glider sweep core (:mod:`vibroacoustic.glider_sweep`) on the coarse mesh.
+"""The glider sweep core (:mod:`vibroacoustic.models.glider`) on the coarse mesh.
 
 One :class:`GliderSweep` per medium is built once (module fixtures) and run at a few
 frequencies: in vacuo at 10, 500 and 1000 Hz (9 solves of 26.5 k unknowns) and 10 Hz
@@ -34,8 +34,8 @@ import numpy as np
 import pytest
 import skfem
 
-import vibroacoustic.glider_sweep as glider_sweep
-from vibroacoustic.glider_sweep import CONFIGURATIONS, GliderSweep
+import vibroacoustic.models.glider as glider_sweep
+from vibroacoustic.models.glider import CONFIGURATIONS, GliderSweep
 from vibroacoustic.materials import WATER
 
 VACUUM_HZ = (10.0, 500.0, 1000.0)
@@ -338,7 +338,7 @@ def test_study_panels_blank_what_the_fluid_mesh_does_not_resolve():
     sweep's ``resolved_frequency_hz`` and say so in the title; in vacuo nothing is cut.
     Synthetic results: the rule, not the physics."""
     from studies._glider import acceleration_panel, insertion_loss_panel, power_panel
-    from vibroacoustic.glider_sweep import GliderSweepResult
+    from vibroacoustic.models.glider import GliderSweepResult
 
     freq = np.array([100.0, 400.0, 800.0])
     accel = {c: np.array([1.0, 2.0, 4.0]) * (k + 1) for k, c in enumerate(CONFIGURATIONS)}

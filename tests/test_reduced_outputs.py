@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vibroacoustic.glider_sweep import GliderSweep
+from vibroacoustic.models.glider import GliderSweep
 from vibroacoustic.post.power import wet_surface_power
 from vibroacoustic.post.reduced import ReducedSurfaceAcceleration, ReducedWetSurfacePower
 

@@ -83,7 +83,7 @@ def export(sizing: str, configuration: str, out_dir: Path) -> dict:
 
 
 def run_ours(sizing: str, configuration: str, freqs: list[float], out_dir: Path) -> dict:
-    from vibroacoustic.glider_sweep import GliderSweep
+    from vibroacoustic.models.glider import GliderSweep
 
     start = time.perf_counter()
     sweep = GliderSweep((configuration,), medium="vacuum", sizing=sizing)

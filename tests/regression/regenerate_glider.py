@@ -45,7 +45,7 @@ def measure(frequencies_hz=FREQUENCIES_HZ, media=MEDIA, sizing: str = SIZING) ->
         {configuration: [...]}, "sound_power_level_db": {...}}}, "solver"}``.
     """
     from geometry.sizing import sizing_preset
-    from vibroacoustic.glider_sweep import CONFIGURATIONS, GliderSweep
+    from vibroacoustic.models.glider import CONFIGURATIONS, GliderSweep
 
     out: dict[str, Any] = {"frequencies_hz": [float(f) for f in frequencies_hz],
                            "sizing_name": sizing,

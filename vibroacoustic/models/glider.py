@@ -1,0 +1,553 @@
+r"""The glider model: one mesh, one assembly, a frequency problem per isolation configuration.
+
+:class:`GliderSweep` says what the glider of Sec. 4.2-4.4 of the paper is: the glider mesh
+(:func:`geometry.cache.cached_glider_mesh`), the structure with the two rings in the
+mixed P2/P1 form (:class:`~vibroacoustic.system.structure.StructuralModel`), and with a
+fluid the P2 Helmholtz model with a spherical PML
+(:class:`~vibroacoustic.system.acoustic.AcousticModel`) coupled through the wet surface
+(:class:`~vibroacoustic.system.coupled.CoupledModel`, Eq. 21); the load (a force on the
+``drive`` face) and the outputs. It hands one
+:class:`~vibroacoustic.solve.frequency.FrequencyProblem` per configuration
+(:meth:`GliderSweep.problem`) to the sweep engine (:func:`vibroacoustic.solve.frequency.sweep`);
+it runs no frequency loop of its own.
+
+The configurations (:mod:`vibroacoustic.models.isolation`) differ only in the materials of
+``ring1`` and ``ring2``, which enter the assembled subdomain matrices as scalars, so
+everything is assembled once; per configuration the operator is built from the same stored
+matrices with that configuration's scalars.
+
+The structure is free (no supports), as in the paper: in vacuo ``K - omega^2 M`` is
+singular only at ``omega = 0`` (six rigid-body modes), so any ``f > 0`` is solvable.
+
+Outputs
+-------
+``accel_vector``
+    The area average over ``wing_front`` of the complex acceleration vector
+    ``a = -omega^2 u`` (m/s^2, amplitude), shape ``(3,)`` per frequency.
+``accel``
+    The area average of ``|a| = omega^2 |u|`` over ``wing_front`` (m/s^2): the paper's
+    "acceleration of the front surface of the wing"; levels and insertion loss use it.
+``power``
+    With a fluid, ``W = 1/2 Re \int_\Gamma p \overline{v_n} dS`` on the wet surface
+    (:func:`~vibroacoustic.post.power.wet_surface_power`), W.
+
+Each output also evaluates from reduced coordinates (:mod:`vibroacoustic.post.reduced`),
+so a reduced sweep never forms a full solution except for the field snapshots: one VTU
+per configuration at the sweep frequency nearest to each requested one
+(``DIR/<medium>_<configuration>_<f>Hz.vtu``, written atomically).
+
+Memory: before a run the bytes it keeps are estimated (responses per frequency and
+configuration, the snapshot solutions) and a request above :data:`MEMORY_FRACTION` of the
+available memory is refused, naming the numbers; the factorisation's own memory does not
+grow with the number of frequencies and is not part of the estimate.
+
+Resolution of the fluid: :attr:`GliderSweep.resolved_frequency_hz` is the highest
+frequency at which 90 % of the fluid element edges give at least
+:data:`~vibroacoustic.system.acoustic.MIN_ELEMENTS_PER_WAVELENGTH` quadratic elements per
+wavelength, ``c / (3 h_90)``; the studies blank a fluid's curves above it.
+
+PML: piecewise constant in ``sublayers`` radial sub-layers; each PML element gets the
+``sigma`` of the sub-layer holding its centroid radius (exact on structured layers,
+approximate on the glider's unstructured PML).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import time
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from geometry import names
+from geometry._files import atomic_path
+from geometry.fluid import FluidDomain
+from geometry.glider import GliderGeometry
+from geometry.sizing import MeshSizing
+
+from .. import _validate as check
+from ..materials import MEDIA, SolidMaterial
+from ..solve.frequency import (
+    Checkpoints,
+    Direct,
+    Executor,
+    FrequencyProblem,
+    Output,
+    Reduced,
+    SweepResult,
+    resolve_method,
+    sweep_many,
+)
+from ..solve.memory import available_memory_bytes
+from ..system.affine import AffineOperator
+from .glider_result import GliderSweepResult
+from .isolation import CONFIGURATIONS, material_map
+
+__all__ = ["GliderSweep", "GliderSweepResult", "MEMORY_FRACTION", "RESOLVED_EDGE_QUANTILE"]
+
+logger = logging.getLogger(__name__)
+
+#: Share of the available memory a run may fill with what it keeps; the rest is left for
+#: the sparse factorisation.
+MEMORY_FRACTION = 0.5
+#: Quantile of the fluid edge lengths that :attr:`GliderSweep.resolved_frequency_hz` uses.
+RESOLVED_EDGE_QUANTILE = 0.9
+#: Bytes kept per frequency and configuration (|a|, the complex vector, the power, the
+#: timings), with headroom for the metadata lists written from them.
+_BYTES_PER_RESULT = 256
+
+
+def _configurations(names_: Iterable[str]) -> tuple[str, ...]:
+    out = (names_,) if isinstance(names_, str) else tuple(names_)
+    if not out:
+        raise ValueError("configuration_names=() is not allowed: give at least one of "
+                         f"{list(CONFIGURATIONS)}")
+    for name in out:
+        if name not in CONFIGURATIONS:
+            raise ValueError(f"configuration={name!r} is not allowed: must be one of "
+                             f"{list(CONFIGURATIONS)}")
+    if len(set(out)) != len(out):
+        raise ValueError(f"configuration_names={list(out)!r} is not allowed: a name is repeated")
+    return out
+
+
+def _frequencies(frequencies_hz: Any) -> np.ndarray:
+    arr = np.atleast_1d(np.asarray(frequencies_hz, dtype=float))
+    if arr.ndim != 1 or arr.size == 0:
+        raise ValueError(f"frequencies_hz={frequencies_hz!r} is not allowed: give a non-empty "
+                         "1-D list of frequencies > 0 Hz")
+    return check.positive_array("frequencies_hz", arr)
+
+
+class _Embedded:
+    """Outputs of the glider on the active unknowns: each embeds the solution (or the
+    basis) into the full numbering and reads the structure's or the fluid's part."""
+
+    def __init__(self, n_full: int, active: np.ndarray, response: Any, coupled: Any) -> None:
+        self.n_full, self.active = n_full, active
+        self.response, self.coupled = response, coupled
+        self._reduced: tuple[np.ndarray, Any, Any] | None = None
+
+    def full(self, x: np.ndarray) -> np.ndarray:
+        out = np.zeros((self.n_full,) + x.shape[1:], dtype=complex)
+        out[self.active] = x
+        return out
+
+    def acceleration(self, x: np.ndarray, omega: float) -> tuple[np.ndarray, float]:
+        return self.response(self.full(x), omega)
+
+    def power(self, x: np.ndarray, omega: float) -> float:
+        from ..post.power import wet_surface_power
+
+        return wet_surface_power(self.coupled, self.full(x), omega)
+
+    def reduced(self, basis: np.ndarray) -> tuple[Any, Any]:
+        """The reduced acceleration and power of ``basis`` (built once per basis)."""
+        from ..post.reduced import ReducedSurfaceAcceleration, ReducedWetSurfacePower
+
+        if self._reduced is None or self._reduced[0] is not basis:
+            full = self.full(basis)
+            u_rows = full if self.coupled is None else self.coupled.split(full)[0]
+            radiated = None if self.coupled is None else ReducedWetSurfacePower(self.coupled,
+                                                                                full)
+            self._reduced = (basis, ReducedSurfaceAcceleration(self.response, u_rows),
+                             radiated)
+        return self._reduced[1], self._reduced[2]
+
+    def outputs(self, rows: np.ndarray) -> dict[str, Output]:
+        out = {
+            "accel_vector": Output(lambda x, w: self.acceleration(x, w)[0],
+                                   lambda v: (lambda y, w: self.reduced(v)[0](y, w)[0]), rows),
+            "accel": Output(lambda x, w: self.acceleration(x, w)[1],
+                            lambda v: (lambda y, w: self.reduced(v)[0](y, w)[1]), rows),
+        }
+        if self.coupled is not None:
+            out["power"] = Output(self.power, lambda v: self.reduced(v)[1], rows)
+        return out
+
+
+class GliderSweep:
+    """The free glider for several isolation configurations, assembled once.
+
+    Parameters
+    ----------
+    configuration_names : sequence of str, optional
+        Configurations of :data:`vibroacoustic.models.isolation.CONFIGURATIONS` (default all).
+    medium : str, optional
+        A medium of :data:`vibroacoustic.materials.MEDIA`; ``vacuum`` (default) is the
+        paper's "in air": no fluid loading.
+    sizing : str or geometry.sizing.MeshSizing, optional
+        Mesh preset (``coarse``, ``reference``, ``fine``) or explicit sizing.
+    glider : geometry.glider.GliderGeometry, optional
+        Dimensions (default the paper's).
+    force : 3-vector, optional
+        Total harmonic force on the ``drive`` face (front of the power module), N,
+        spread as uniform traction; default 1 N along the glider axis ``x``.
+    structure_material, rubber : SolidMaterial, optional
+        Passed to :func:`vibroacoustic.models.isolation.material_map` (defaults: Table 1).
+    fluid_domain : geometry.fluid.FluidDomain, optional
+        Override the fluid sphere (its ``material`` must be the medium's).
+    pml_absorption : float, optional
+        One-way PML attenuation, nepers (default 4).
+    pml_sublayers : int, optional
+        PML sub-layers of constant ``sigma`` (default the sizing's ``pml_layers``).
+    backend : str, optional
+        Solver back-end (``auto``, ``mumps``, ``superlu``).
+    cache_dir : path-like, optional
+        Mesh cache folder (default :func:`geometry.cache.default_cache_dir`).
+    """
+
+    def __init__(self, configuration_names: Sequence[str] = CONFIGURATIONS,
+                 medium: str = "vacuum", sizing: str | MeshSizing = "coarse",
+                 glider: GliderGeometry | None = None,
+                 force: Sequence[float] = (1.0, 0.0, 0.0), *,
+                 structure_material: SolidMaterial | None = None,
+                 rubber: SolidMaterial | None = None, fluid_domain: FluidDomain | None = None,
+                 pml_absorption: float = 4.0, pml_sublayers: int | None = None,
+                 backend: str = "auto", cache_dir: str | Path | None = None) -> None:
+        from geometry.cache import cached_glider_mesh
+        from geometry.sizing import sizing_preset
+
+        from ..mesh import load_mesh
+        from ..post.acceleration import SurfaceAcceleration
+        from ..system import StructuralModel
+
+        start = time.perf_counter()
+        self.configurations = _configurations(configuration_names)
+        if medium not in MEDIA:
+            raise ValueError(f"medium={medium!r} is not allowed: must be one of {list(MEDIA)}")
+        self.medium = medium
+        self.sizing = sizing_preset(sizing)  # ValueError naming the preset
+        self.glider = GliderGeometry() if glider is None else glider
+        f = np.asarray(force, dtype=float)
+        if f.shape != (3,) or not np.all(np.isfinite(f)) or not np.any(f):
+            raise ValueError(f"force={force!r} is not allowed: must be 3 finite numbers, not "
+                             "all zero (N)")
+        self.force = f
+        self.backend = backend
+        fluid_material = MEDIA[medium]
+        self.fluid_domain: FluidDomain | None
+        if fluid_material is None:
+            if fluid_domain is not None:
+                raise ValueError("fluid_domain is not allowed with medium='vacuum'")
+            self.fluid_domain = None
+        else:
+            self.fluid_domain = (FluidDomain(material=fluid_material) if fluid_domain is None
+                                 else fluid_domain)
+            if self.fluid_domain.material != fluid_material:
+                raise ValueError(f"fluid_domain.material={self.fluid_domain.material!r} "
+                                 f"differs from medium={medium!r}")
+        kwargs: dict[str, SolidMaterial] = {}
+        if structure_material is not None:
+            kwargs["structure"] = structure_material
+        if rubber is not None:
+            kwargs["rubber"] = rubber
+        self.materials = {c: material_map(c, **kwargs) for c in self.configurations}
+        self.mesh_file = cached_glider_mesh(self.glider, fluid=self.fluid_domain,
+                                            sizing=self.sizing, cache_dir=cache_dir)
+        self.mesh = load_mesh(self.mesh_file)
+        self._mesh_time_s = time.perf_counter() - start
+
+        assembly_start = time.perf_counter()
+        first = self.materials[self.configurations[0]]
+        self.structure = StructuralModel(self.mesh, first, mixed=names.ISOLATOR_VOLUMES)
+        self.acoustic = self.coupled = self.pml = None
+        if self.fluid_domain is not None:
+            self._build_fluid(pml_absorption, pml_sublayers)
+        self.active = self.coupled.dofs if self.coupled is not None else self.structure.dofs
+        model = self.coupled if self.coupled is not None else self.structure
+        # Each configuration's operator re-uses every assembled matrix: only the ring
+        # materials' scalars differ.
+        self.operators: dict[str, AffineOperator] = {
+            name: model.operator(self.materials[name]).submatrix(self.active, self.active)
+            for name in self.configurations
+        }
+        load = self.structure.surface_load(names.DRIVE, self.force)
+        self.load = self.coupled.structural_load(load) if self.coupled is not None else load
+        self.response = SurfaceAcceleration(self.mesh, self.structure.facets(names.WING_FRONT))
+        self.assembly_time_s = time.perf_counter() - assembly_start
+        self.setup_time_s = time.perf_counter() - start
+        logger.info("glider sweep (%s, %s): %d unknowns, set up in %.2f s", medium,
+                    list(self.configurations), self.active.size, self.setup_time_s)
+
+    def _build_fluid(self, absorption: float, sublayers: int | None) -> None:
+        from ..physics.acoustics import PMLProfile
+        from ..system import AcousticModel, CoupledModel
+
+        assert self.fluid_domain is not None
+        lower, upper = self.glider.bounding_box
+        centre, radius = self.fluid_domain.sphere(lower, upper)
+        thickness = self.fluid_domain.pml_thickness
+        # The mesh's sphere is polygonal: check the nominal radii against its vertices.
+        pml_vertices = np.unique(self.mesh.t[:, self.mesh.subdomains[names.PML]])
+        r = np.linalg.norm(self.mesh.p[:, pml_vertices] - np.asarray(centre)[:, None], axis=0)
+        if abs(r.min() - radius) > 0.05 * thickness or \
+                abs(r.max() - radius - thickness) > 0.05 * thickness:
+            raise RuntimeError(f"the mesh's PML spans r = {r.min():.4g} .. {r.max():.4g} m, "
+                               f"expected {radius:.4g} .. {radius + thickness:.4g} m")
+        n_sub = self.sizing.pml_layers if sublayers is None else sublayers
+        fluid = self.fluid_domain.material
+        self.pml = PMLProfile(radius, thickness, fluid.sound_speed, absorption=absorption,
+                              sublayers=int(n_sub))
+        self.centre = tuple(float(c) for c in centre)
+        self.acoustic = AcousticModel(self.mesh, fluid, [names.FLUID],
+                                      pml_subdomains=[names.PML], pml=self.pml,
+                                      centre=centre, pml_outer=names.PML_OUTER)
+        self.coupled = CoupledModel(self.structure, self.acoustic, names.WET_SURFACE)
+
+    @property
+    def n_unknowns(self) -> int:
+        """Unknowns of the solved system (structure, plus fluid pressure with a fluid)."""
+        return int(self.active.size)
+
+    @property
+    def resolved_frequency_hz(self) -> float | None:
+        """Highest frequency the fluid mesh resolves, Hz (``None`` in vacuo).
+
+        ``c / (n h_q)`` with ``n`` =
+        :data:`~vibroacoustic.system.acoustic.MIN_ELEMENTS_PER_WAVELENGTH` quadratic
+        elements per wavelength and ``h_q`` the :data:`RESOLVED_EDGE_QUANTILE`
+        quantile of the fluid and PML element edge lengths (m).
+        """
+        if self.acoustic is None or self.fluid_domain is None:
+            return None
+        from ..system.acoustic import MIN_ELEMENTS_PER_WAVELENGTH
+
+        t = self.mesh.t[:, self.acoustic.elements]
+        x = self.mesh.p[:, t]
+        edges = np.concatenate([np.linalg.norm(x[:, i] - x[:, j], axis=0) for i, j in
+                                ((0, 1), (1, 2), (0, 2), (0, 3), (1, 3), (2, 3))])
+        h = float(np.quantile(edges, RESOLVED_EDGE_QUANTILE))
+        return float(self.fluid_domain.material.sound_speed / (MIN_ELEMENTS_PER_WAVELENGTH * h))
+
+    def output_rows(self) -> np.ndarray:
+        """Rows of the solved system (active numbering) that the wing response reads."""
+        inverse = -np.ones(self.load.size, dtype=np.int64)
+        inverse[self.active] = np.arange(self.active.size)
+        rows = inverse[np.unique(self.response.basis.element_dofs)]
+        return rows[rows >= 0]
+
+    def problem(self, configuration: str) -> FrequencyProblem:
+        """The frequency problem of one configuration: its operator on the active unknowns,
+        the drive load and the outputs ``accel_vector``, ``accel`` (and ``power``)."""
+        if configuration not in self.operators:
+            raise ValueError(f"configuration={configuration!r} is not in this sweep: it has "
+                             f"{list(self.configurations)}")
+        outputs = _Embedded(self.load.size, self.active, self.response, self.coupled)
+        return FrequencyProblem(self.operators[configuration], self.load[self.active],
+                                outputs.outputs(self.output_rows()),
+                                name=f"{self.medium}-{configuration}")
+
+    def estimated_run_bytes(self, n_frequencies: int, n_configurations: int,
+                            n_snapshots: int = 0) -> int:
+        """Bytes a run keeps: responses per frequency and configuration, the solutions at
+        the snapshot frequencies, plus the largest snapshot being written, bytes."""
+        n_vertices = int(self.mesh.t.max()) + 1
+        per_snapshot = n_vertices * 8 * (3 + 6 + 3) * 2 + int(self.mesh.t.size) * 8 * 2
+        solutions = n_snapshots * self.load.size * 16  # kept until they are written
+        return int(n_frequencies * n_configurations * _BYTES_PER_RESULT + solutions
+                   + (per_snapshot if n_snapshots else 0))
+
+    def _check_memory(self, n_frequencies: int, n_configurations: int, n_snapshots: int
+                      ) -> int:
+        estimate = self.estimated_run_bytes(n_frequencies, n_configurations, n_snapshots)
+        limit = int(MEMORY_FRACTION * available_memory_bytes())
+        if estimate > limit:
+            raise ValueError(
+                f"frequencies_hz with {n_frequencies} frequencies is not allowed: the run "
+                f"would keep about {estimate} bytes ({n_configurations} configuration(s), "
+                f"{n_snapshots} snapshot(s)), more than the limit of {limit} bytes "
+                f"({MEMORY_FRACTION:g} of the available memory); sweep fewer frequencies "
+                "or split the sweep")
+        return estimate
+
+    def _snapshot_indices(self, freqs: np.ndarray, snapshots_hz: Any,
+                          snapshot_dir: str | Path | None) -> dict[int, list[float]]:
+        """Sweep index -> the requested snapshot frequencies nearest to it."""
+        if snapshots_hz is None:
+            return {}
+        wanted = check.positive_array("snapshots_hz", snapshots_hz)
+        if snapshot_dir is None:
+            raise ValueError(f"snapshot_dir=None is not allowed with snapshots_hz="
+                             f"{wanted.tolist()!r}: give the folder to write the VTU files to")
+        out: dict[int, list[float]] = {}
+        for f in wanted:
+            out.setdefault(int(np.argmin(np.abs(freqs - f))), []).append(float(f))
+        return out
+
+    def _write_snapshot(self, folder: Path, name: str, freq: float, x_active: np.ndarray
+                        ) -> Path:
+        from ..post.vtu import write_vtu
+
+        x = np.zeros(self.load.size, dtype=complex)
+        x[self.active] = x_active
+        u = x[:self.structure.basis.N]
+        p = None if self.coupled is None else self.coupled.split(x)[1]
+        target = folder / f"{self.medium}_{name}_{freq:g}Hz.vtu"
+        folder.mkdir(parents=True, exist_ok=True)
+        with atomic_path(target) as tmp:
+            write_vtu(tmp, self.mesh, displacement=u, pressure=p)
+        return target
+
+    def run(self, frequencies_hz: Sequence[float], progress: bool = True,
+            configurations: Sequence[str] | None = None, *,
+            snapshots_hz: Sequence[float] | None = None,
+            snapshot_dir: str | Path | None = None, method: str = "auto",
+            tol: float = 1e-3, checkpoint_dir: str | Path | None = None,
+            scheduler: Any = None, n_workers: int | None = None) -> GliderSweepResult:
+        """Solve every configuration (or those given) at every frequency.
+
+        Parameters
+        ----------
+        frequencies_hz : sequence of float
+            Frequencies, Hz (each > 0; the structure is free, so ``f = 0`` is singular).
+        progress : bool, optional
+            Progress bars and one log line per expansion point.
+        configurations : sequence of str, optional
+            A subset of the sweep's configurations (default all of them).
+        snapshots_hz : sequence of float, optional
+            Write field snapshots (VTU) at the sweep frequencies nearest to these, Hz.
+        snapshot_dir : path-like, optional
+            Folder for the snapshots (needed with ``snapshots_hz``).
+        method : {"auto", "direct", "reduced"}, optional
+            The sweep engine's method (:mod:`vibroacoustic.solve.frequency`): ``direct``
+            factorises at every frequency; ``reduced`` is the error-controlled
+            reduced-order sweep with its indicator weighted to the wing's unknowns;
+            ``auto`` (default) reduced above
+            :data:`~vibroacoustic.solve.frequency.REDUCED_ABOVE` frequencies.
+        tol : float, optional
+            Tolerance of the reduced sweep's indicator (default 1e-3).
+        checkpoint_dir : path-like, optional
+            Folder of the sweeps' checkpoints, one sub-folder per method, medium,
+            configuration and fingerprint of the inputs
+            (``<method>-<medium>-<configuration>-<16 hex digits>``): a run killed and
+            started again continues, and a configuration already finished (by this or
+            another study with the same inputs) is read back. Bit-identical results.
+        scheduler, n_workers : optional
+            With either, the configurations run as tasks of
+            :class:`~vibroacoustic.solve.frequency.Executor` (a local cluster of
+            ``n_workers`` processes, or a running Dask cluster at ``scheduler``; the
+            checkpoint and snapshot folders must then be on a shared file system).
+            Default: one configuration after another in this process.
+
+        Returns
+        -------
+        GliderSweepResult
+            ``metadata["snapshots"]`` lists the files written.
+        """
+        freqs = _frequencies(frequencies_hz)
+        chosen = self.configurations if configurations is None else \
+            _configurations(configurations)
+        missing = [c for c in chosen if c not in self.configurations]
+        if missing:
+            raise ValueError(f"configuration(s) {missing} are not in this sweep: it has "
+                             f"{list(self.configurations)}")
+        if method not in ("auto", "direct", "reduced"):
+            raise ValueError(f"method={method!r} is not allowed: must be 'auto', 'direct' or "
+                             "'reduced'")
+        tol = check.positive("tol", tol)
+        snap_at = self._snapshot_indices(freqs, snapshots_hz, snapshot_dir)
+        estimate = self._check_memory(freqs.size, len(chosen), len(snap_at) * len(chosen))
+        resolution = None
+        if self.acoustic is not None:  # warns (naming the number) below 3 P2 elements/wavelength
+            resolution = float(self.acoustic.check_resolution(freqs))
+        run_start = time.perf_counter()
+        problems = [self.problem(c) for c in chosen]
+        kind = resolve_method(method, problems[0], freqs.size).kind
+        engine_method = (Reduced(tol=tol, backend=self.backend) if kind == "reduced"
+                         else Direct(backend=self.backend))
+        stores = (None if checkpoint_dir is None else
+                  [Checkpoints(checkpoint_dir, f"{self.medium}-{c}") for c in chosen])
+        executor = None if scheduler is None and n_workers is None else \
+            Executor(scheduler, n_workers)
+        results, parallel = sweep_many(problems, freqs, engine_method, stores=stores,
+                                       executor=executor, keep_solutions=sorted(snap_at),
+                                       progress=progress)
+        snapshots: list[dict[str, Any]] = []
+        if snapshot_dir is not None:
+            for name, res in zip(chosen, results):
+                for i, x in sorted(res.solutions.items()):
+                    path = self._write_snapshot(Path(snapshot_dir), name, float(freqs[i]), x)
+                    snapshots.append({"requested_hz": snap_at[i],
+                                      "frequency_hz": float(freqs[i]),
+                                      "configuration": name, "path": str(path)})
+        wall = time.perf_counter() - run_start
+        metadata = self.metadata()
+        metadata["frequencies_hz"] = freqs.tolist()
+        metadata["parameters"]["configurations_run"] = list(chosen)
+        metadata["elements_per_wavelength_at_max_frequency"] = resolution
+        metadata["resolved_frequency_hz"] = self.resolved_frequency_hz
+        metadata["snapshots"] = snapshots
+        metadata["memory"] = {"estimate_bytes": estimate,
+                              "fraction_of_available_allowed": MEMORY_FRACTION}
+        metadata["method"] = kind
+        if kind == "reduced":
+            metadata["reduced"] = {c: r.metadata["reduced"] for c, r in zip(chosen, results)}
+        metadata["parallel"] = parallel
+        metadata["solver"] = _solver_metadata(chosen, results)
+        metadata["wall_time_s"] = {"setup": round(self.setup_time_s, 3), "run": round(wall, 3),
+                                   "per_frequency": round(wall / freqs.size, 3)}
+        power = ({c: np.asarray(r["power"], dtype=float) for c, r in zip(chosen, results)}
+                 if self.coupled is not None else {})
+        return GliderSweepResult(
+            self.medium, freqs,
+            {c: np.asarray(r["accel"], dtype=float) for c, r in zip(chosen, results)},
+            {c: np.asarray(r["accel_vector"]) for c, r in zip(chosen, results)},
+            power, metadata)
+
+    def metadata(self) -> dict[str, Any]:
+        """Parameters, mesh, DOF counts and assembly times (no solver data)."""
+        from ..results import package_versions
+
+        mesh = self.mesh
+        acoustic = self.acoustic
+        return {
+            "parameters": {
+                "configurations": list(self.configurations), "medium": self.medium,
+                "sizing": dataclasses.asdict(self.sizing),
+                "glider": dataclasses.asdict(self.glider),
+                "force_n": self.force.tolist(), "load_surface": names.DRIVE,
+                "response_surface": names.WING_FRONT,
+                "response": "area average of |a| = omega^2 |u| (accel); of the complex "
+                            "vector a = -omega^2 u (accel_vector)",
+                "materials": {c: {v: dataclasses.asdict(m) for v, m in mats.items()}
+                              for c, mats in self.materials.items()},
+                "fluid_domain": (None if self.fluid_domain is None
+                                 else dataclasses.asdict(self.fluid_domain)),
+                "pml": (None if self.pml is None else {
+                    "centre_m": list(self.centre), "inner_radius_m": self.pml.inner_radius,
+                    "thickness_m": self.pml.thickness, "absorption_np": self.pml.absorption,
+                    "power": self.pml.power, "sublayers": self.pml.sublayers,
+                    "frequency_shift_rad_s": self.pml.frequency_shift,
+                    "sigma_assignment": "per element by centroid radius (approximate on "
+                                        "the unstructured glider PML)"}),
+            },
+            "mesh": {"file": str(self.mesh_file), "cell_type": type(mesh).__name__,
+                     "n_elements": int(mesh.nelements), "n_vertices": int(mesh.p.shape[1]),
+                     "volumes": {k: int(len(v)) for k, v in mesh.subdomains.items()
+                                 if not k.startswith("gmsh:")}},
+            "dofs": {"structure": int(self.structure.dofs.size),
+                     "fluid": 0 if acoustic is None else int(acoustic.dofs.size),
+                     "unknowns": self.n_unknowns},
+            "assembly_time_s": round(self.assembly_time_s, 3),
+            "mesh_time_s": round(self._mesh_time_s, 3),
+            "versions": package_versions(),
+        }
+
+
+def _solver_metadata(chosen: Sequence[str], results: Sequence[SweepResult]) -> dict[str, Any]:
+    """Back-end, options, size and versions of the last configuration's factorisations,
+    and each configuration's factorisation times (s)."""
+    last = results[-1].metadata["solver"]
+    times = {}
+    for name, result in zip(chosen, results):
+        if "reduced" in result.metadata:
+            times[name] = list(result.metadata["reduced"]["factor_time_s"])
+        else:
+            times[name] = [round(float(t), 4) for t in result.timings["factor_time_s"]]
+    return {"backend": last.get("backend"), "options": last.get("options"),
+            "n": last.get("n"), "nnz": last.get("nnz"), "factor_time_s": times,
+            "versions": last.get("versions")}
