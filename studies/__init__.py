@@ -1,7 +1,8 @@
 """Study scripts: each module has ``NAME``, ``DESCRIPTION`` and ``run(...) -> StudyResult``.
 
 Studies define no physics; they call :mod:`vibroacoustic` and return data that
-:func:`vibroacoustic.results.write_study` writes as CSV, PNG and metadata. Run them with
+:func:`vibroacoustic.study_output.write_study` writes as CSV, PNG, ``results.nc`` and
+metadata. Run them with
 ``vibroacoustic study NAME --out DIR`` or import them::
 
     from studies import fig06

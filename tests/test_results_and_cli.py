@@ -1,4 +1,5 @@
-"""Result files (CSV / JSON / PNG, atomic), the study registry and the command line."""
+"""Result files (CSV / JSON / PNG / netCDF, atomic), the study registry and the command
+line."""
 
 import json
 import os
@@ -8,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import xarray as xr
 
 import studies
 from vibroacoustic.cli import main
@@ -17,8 +19,8 @@ from vibroacoustic.results import (
     atomic_write,
     format_value,
     read_panel_csv,
-    write_study,
 )
+from vibroacoustic.study_output import write_study
 
 
 @pytest.mark.parametrize("value, text", [(5e6, "5e6"), (1e7, "1e7"), (2.5e8, "2.5e8"),
@@ -32,7 +34,7 @@ def test_panel_csv_round_trip(tmp_path):
     panel = Panel("p", "t", f, {"a=1": f * 2, "b": -f}, "y (dB)")
     result = StudyResult("demo", (panel,), {"note": np.float64(1.5)})
     paths = write_study(result, tmp_path)
-    assert {p.name for p in paths} == {"p.csv", "p.png", "metadata.json"}
+    assert {p.name for p in paths} == {"p.csv", "p.png", "results.nc", "metadata.json"}
     freq, curves = read_panel_csv(tmp_path / "demo" / "p.csv")
     np.testing.assert_array_equal(freq, f)
     np.testing.assert_array_equal(curves["a=1"], f * 2)
@@ -42,6 +44,45 @@ def test_panel_csv_round_trip(tmp_path):
     mask = os.umask(0)
     os.umask(mask)
     assert (tmp_path / "demo" / "p.csv").stat().st_mode & 0o777 == 0o666 & ~mask
+    assert (tmp_path / "demo" / "results.nc").stat().st_mode & 0o777 == 0o666 & ~mask
+    with xr.open_dataset(tmp_path / "demo" / "results.nc") as ds:
+        np.testing.assert_array_equal(ds["p__a=1"].values, f * 2)
+        assert json.loads(ds.attrs["metadata_json"]) == meta
+
+
+def test_study_writes_its_own_dataset(tmp_path):
+    """A study's own dataset is results.nc, complex values separated on disk; the study
+    metadata join its attributes, its own attributes win."""
+    from vibroacoustic.dataset import open_results
+
+    f = np.array([10.0, 20.0])
+    ds = xr.Dataset({"wing_accel": (("configuration", "freq_hz"),
+                                    np.array([[1 + 2j, 3 - 1j], [0.5j, 2.0]]),
+                                    {"units": "m/s^2", "long_name": "wing acceleration"})},
+                    coords={"configuration": ["none", "two_stage"], "freq_hz": f},
+                    attrs={"title": "glider sweep"})
+    panel = Panel("p", "t", f, {"a": f}, "y (dB)")
+    write_study(StudyResult("demo", (panel,), {"mesh": "coarse"}, dataset=ds), tmp_path,
+                plots=False)
+    path = tmp_path / "demo" / "results.nc"
+    with xr.open_dataset(path) as plain:
+        assert plain["wing_accel"].dims == ("configuration", "freq_hz", "complex")
+        assert plain.attrs["title"] == "glider sweep"
+        assert json.loads(plain.attrs["metadata_json"])["mesh"] == "coarse"
+    back = open_results(path)
+    np.testing.assert_array_equal(back["wing_accel"].values, ds["wing_accel"].values)
+    assert list(back.data_vars) == ["wing_accel"]
+
+
+def test_results_module_imports_neither_plotting_nor_xarray():
+    """results is the bottom of the output modules: plotting and dataset import it, and
+    only study_output imports all three (no import cycle)."""
+    code = ("import sys, vibroacoustic.results; "
+            "print(sorted(m for m in ('vibroacoustic.plotting', 'vibroacoustic.dataset', "
+            "'vibroacoustic.study_output', 'xarray', 'matplotlib') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.strip() == "[]"
 
 
 def test_atomic_write_leaves_nothing_on_failure(tmp_path):
@@ -112,17 +153,27 @@ def test_ring_studies_name_panels_and_curves(name, directions, tmp_path, monkeyp
                                       f"b={module.CASE.base.width:g}"])
 
 
-def test_cli_study_writes_csv_png_metadata(tmp_path):
+def test_cli_study_writes_csv_png_netcdf_metadata(tmp_path):
     assert main(["-q", "study", "fig06", "--out", str(tmp_path)]) == 0
     folder = tmp_path / "fig06"
     assert sorted(p.name for p in folder.iterdir()) == [
-        "fig06a.csv", "fig06a.png", "fig06b.csv", "fig06b.png", "metadata.json"]
+        "fig06a.csv", "fig06a.png", "fig06b.csv", "fig06b.png", "metadata.json", "results.nc"]
     header = (folder / "fig06b.csv").read_text().splitlines()[0]
     assert header == "freq_hz,single_stage_elastic,two_stage_elastic"
     meta = json.loads((folder / "metadata.json").read_text())
     assert meta["natural_frequencies_hz"]["fig06b"]["two_stage_elastic"] == pytest.approx(
         [31.45, 87.41, 463.99], abs=0.01)
     assert meta["wall_time_s"] >= 0
+    _, csv = read_panel_csv(folder / "fig06b.csv")
+    with xr.open_dataset(folder / "results.nc") as ds:
+        assert ds["freq_hz"].attrs["units"] == "Hz" and ds.sizes["freq_hz"] > 100
+        eta = ds["fig06b__two_stage_elastic"]
+        assert eta.dims == ("freq_hz",)
+        assert eta.attrs["units"] == "dB" and eta.attrs["reference"] == "ratio"
+        # the CSV has 10 significant digits, the netCDF file the float64 values
+        np.testing.assert_allclose(eta.values, csv["two_stage_elastic"], rtol=1e-9)
+        assert json.loads(ds.attrs["metadata_json"]) == meta
+        assert ds.attrs["title"] == "fig06"
 
 
 def test_cli_list_and_errors(capsys):

@@ -161,7 +161,7 @@ def _run_studies(args: argparse.Namespace) -> int:
     from tqdm import tqdm
     from tqdm.contrib.logging import logging_redirect_tqdm
 
-    from .results import write_study
+    from .study_output import write_study
 
     if args.list:
         catalogue = studies.describe()

@@ -1,15 +1,14 @@
-"""Study results: curves against frequency, written atomically as CSV, JSON and PNG.
+"""Study results: curves against frequency, and their CSV and JSON writers.
 
 A :class:`Panel` is one figure panel: a frequency axis and named curves. A
-:class:`StudyResult` is a study's panels with its metadata. :func:`write_study` writes
+:class:`StudyResult` is a study's panels with its metadata and, optionally, its own
+labelled :class:`xarray.Dataset`. :func:`vibroacoustic.study_output.write_study` writes
+them to ``DIR/<study>/`` (CSV, PNG, ``results.nc``, ``metadata.json``).
 
-``DIR/<study>/<panel>.csv``
-    first column ``freq_hz``, then one column per curve, headed by the curve's name
-    (e.g. ``two_stage_elastic_k1=5e6``);
-``DIR/<study>/<panel>.png``
-    the curves with labelled axes and units;
-``DIR/<study>/metadata.json``
-    parameters, versions, solver and timings.
+This module holds the data objects and the plain writers: :func:`write_panel_csv`
+(first column ``freq_hz``, then one column per curve, headed by the curve's name, e.g.
+``two_stage_elastic_k1=5e6``) and :func:`write_json`. It imports neither plotting nor
+xarray, so :mod:`vibroacoustic.plotting` and :mod:`vibroacoustic.dataset` can import it.
 
 Every file is written to a temporary name in the same folder and then renamed, so a
 crash never leaves a half-written file under the final name.
@@ -18,7 +17,6 @@ crash never leaves a half-written file under the final name.
 from __future__ import annotations
 
 import contextlib
-import datetime as _dt
 import json
 import logging
 import os
@@ -29,20 +27,23 @@ from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    import xarray
 
 __all__ = [
     "Panel",
     "StudyResult",
     "atomic_write",
     "format_value",
+    "json_text",
     "package_versions",
     "read_panel_csv",
     "write_json",
     "write_panel_csv",
-    "write_study",
 ]
 
 logger = logging.getLogger(__name__)
@@ -112,11 +113,26 @@ class Panel:
 
 @dataclass(frozen=True)
 class StudyResult:
-    """The panels of one study and its metadata (JSON-serialisable)."""
+    """The panels of one study, its metadata and, optionally, its own labelled dataset.
+
+    Parameters
+    ----------
+    study : str
+        Study name, the folder name of its output.
+    panels : tuple of Panel
+        The figure panels (one CSV and PNG each).
+    metadata : dict
+        JSON-serialisable parameters, solver and timings.
+    dataset : xarray.Dataset or None
+        The study's data with the dimensions a user slices by (e.g. ``medium``,
+        ``configuration``, ``freq_hz``), written as ``results.nc``; ``None`` writes the
+        panels as a dataset instead (:func:`vibroacoustic.dataset.panels_dataset`).
+    """
 
     study: str
     panels: tuple[Panel, ...]
     metadata: dict[str, Any] = field(default_factory=dict)
+    dataset: xarray.Dataset | None = field(default=None, compare=False)
 
     def panel(self, name: str) -> Panel:
         """The panel called ``name``."""
@@ -191,6 +207,13 @@ def _json_default(obj: Any) -> Any:
     raise TypeError(f"metadata value of type {type(obj).__name__} is not JSON-serialisable")
 
 
+def json_text(data: Mapping[str, Any]) -> str:
+    """``data`` as one-line JSON text, with the same conversions as :func:`write_json`
+    (arrays to lists, numpy scalars to numbers, complex to ``{"re", "im"}``, paths to
+    strings)."""
+    return json.dumps(data, default=_json_default)
+
+
 def write_json(data: Mapping[str, Any], path: str | os.PathLike[str]) -> Path:
     """Write ``data`` as indented JSON, atomically."""
     with atomic_write(path) as handle:
@@ -200,7 +223,8 @@ def write_json(data: Mapping[str, Any], path: str | os.PathLike[str]) -> Path:
 
 
 def package_versions(names: tuple[str, ...] = ("vibroacoustic", "numpy", "scipy",
-                                               "scikit-fem", "gmsh", "matplotlib")) -> dict:
+                                               "scikit-fem", "gmsh", "matplotlib",
+                                               "xarray", "h5netcdf", "h5py")) -> dict:
     """Installed versions of ``names`` (``None`` where absent), Python and the platform."""
     out: dict[str, Any] = {"python": sys.version.split()[0], "platform": platform.platform()}
     for name in names:
@@ -210,29 +234,3 @@ def package_versions(names: tuple[str, ...] = ("vibroacoustic", "numpy", "scipy"
             out[name] = None
     return out
 
-
-def write_study(result: StudyResult, out_dir: str | os.PathLike[str], *,
-                plots: bool = True) -> list[Path]:
-    """Write every panel (CSV, PNG) and ``metadata.json`` under ``out_dir/<study>/``.
-
-    Returns the paths written.
-    """
-    folder = Path(out_dir) / result.study
-    written = []
-    for panel in result.panels:
-        written.append(write_panel_csv(panel, folder / f"{panel.name}.csv"))
-        if plots:
-            from .plotting import plot_panel  # matplotlib only when plotting
-
-            written.append(plot_panel(panel, folder / f"{panel.name}.png"))
-    meta = {
-        "study": result.study,
-        "written_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-        "panels": {p.name: {"title": p.title, "ylabel": p.ylabel, "curves": list(p.curves)}
-                   for p in result.panels},
-        **result.metadata,
-        "versions": package_versions(),
-    }
-    written.append(write_json(meta, folder / "metadata.json"))
-    logger.info("wrote %d files to %s", len(written), folder)
-    return written
