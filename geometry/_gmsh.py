@@ -10,11 +10,12 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
-import tempfile
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
 import gmsh
+
+from ._files import atomic_path
 
 __all__ = [
     "GmshError",
@@ -121,23 +122,15 @@ def set_mesh_options(
 def write_msh(path: str | os.PathLike[str]) -> Path:
     """Write the current mesh as MSH 4.1 (binary, physical groups only), atomically.
 
-    The file is first written to a temporary name in the same folder and then renamed,
-    so a reader never sees a half-written mesh.
+    The file is first written to a temporary name in the same folder and then renamed
+    (:func:`geometry._files.atomic_path`), so a reader never sees a half-written mesh.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     gmsh.option.setNumber("Mesh.MshFileVersion", 4.1)
     gmsh.option.setNumber("Mesh.Binary", 1)
     gmsh.option.setNumber("Mesh.SaveAll", 0)
-    fd, tmp = tempfile.mkstemp(suffix=".msh", prefix=".tmp-", dir=path.parent)
-    os.close(fd)
-    try:
-        gmsh.write(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
+    with atomic_path(path, suffix=".tmp.msh") as tmp:  # gmsh picks the format from the name
+        gmsh.write(str(tmp))
     return path
 
 

@@ -3,7 +3,7 @@
 A mesh is rebuilt only when something that affects it changed: the builder, any of its
 parameters, the gmsh version or :data:`CACHE_FORMAT`. Each entry is a ``.msh`` file and
 a ``.json`` file with the parameters and the build report, both written atomically
-(temporary file + rename), so a crashed or concurrent build never leaves a half-written
+(temporary file + rename, :mod:`geometry._files`), so a crashed or concurrent build never leaves a half-written
 entry behind: the worst case is that two processes build the same mesh and one rename
 wins.
 
@@ -13,18 +13,18 @@ The cache folder is ``$VIBROACOUSTIC_MESH_CACHE`` if set, else
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import hashlib
 import json
 import logging
 import os
-import tempfile
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 import gmsh
+
+from ._files import atomic_write
 
 __all__ = [
     "CACHE_FORMAT",
@@ -82,15 +82,8 @@ def mesh_cache_key(builder: str, params: Mapping[str, Any]) -> str:
 
 
 def _write_json_atomic(path: Path, data: Mapping[str, Any]) -> None:
-    fd, tmp = tempfile.mkstemp(suffix=".json", prefix=".tmp-", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(data, fh, indent=2, sort_keys=True, default=repr)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
+    with atomic_write(path) as fh:
+        json.dump(data, fh, indent=2, sort_keys=True, default=repr)
 
 
 def cached_mesh(
