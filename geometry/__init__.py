@@ -3,6 +3,12 @@
 Every builder writes a ``.msh`` file whose volumes and interface surfaces carry the names
 of :mod:`geometry.names`; :func:`vibroacoustic.mesh.load_mesh` reads them by name.
 
+This package names parts and groups and builds meshes; it imports nothing from
+:mod:`vibroacoustic`. Which material fills a part (the isolation configurations) is the
+model layer's choice, :mod:`vibroacoustic.models.isolation`; sizing and mass functions
+here take any object with the wave speeds and densities they need
+(:class:`~geometry.sizing.ElasticMedium`, :class:`~geometry.sizing.AcousticMedium`).
+
 Modules
 -------
 names
@@ -10,14 +16,15 @@ names
 rings
     O-ring and C-ring isolators: :class:`RingGeometry`, :func:`build_ring_mesh`.
 glider
-    :class:`GliderGeometry`, :func:`material_map`, :func:`part_properties`,
-    :func:`lumped_masses`.
+    :class:`GliderGeometry` and :func:`part_geometry` (volume, centroid and inertia per
+    unit density of each part, from the CAD solids).
 glider_mesh
     :func:`build_glider_mesh` (in vacuo or with fluid and PML).
 fluid
-    :class:`FluidDomain` (sphere + PML shell).
+    :class:`FluidDomain` (sphere + PML shell around a given fluid medium).
 sizing
-    :class:`MeshSizing` and the presets ``coarse``, ``reference``, ``fine``.
+    :class:`MeshSizing`, the presets ``coarse``, ``reference``, ``fine``, and the medium
+    protocols :class:`ElasticMedium` and :class:`AcousticMedium`.
 cache
     :func:`cached_glider_mesh`: on-disk cache keyed by parameters and gmsh version.
 hull
@@ -31,34 +38,34 @@ Importing this package does no work; gmsh is only started inside a builder call.
 from . import names
 from .cache import cached_glider_mesh, cached_ring_mesh, mesh_cache_key
 from .fluid import FluidDomain
-from .glider import (
-    ISOLATION_CONFIGURATIONS,
-    GliderGeometry,
-    PartProperties,
-    lumped_masses,
-    material_map,
-    part_properties,
-)
+from .glider import GliderGeometry, PartGeometry, part_geometry
 from .glider_mesh import MeshReport, build_glider_mesh, glider_element_sizes
 from .rings import RingGeometry, build_ring_mesh
-from .sizing import PRESETS, MeshSizing, sizing_preset
+from .sizing import (
+    PRESETS,
+    AcousticMedium,
+    ElasticMedium,
+    MeshSizing,
+    SizingSolid,
+    sizing_preset,
+)
 
 __all__ = [
     "names",
     "RingGeometry",
     "build_ring_mesh",
     "GliderGeometry",
-    "PartProperties",
-    "ISOLATION_CONFIGURATIONS",
-    "material_map",
-    "part_properties",
-    "lumped_masses",
+    "PartGeometry",
+    "part_geometry",
     "MeshReport",
     "build_glider_mesh",
     "glider_element_sizes",
     "FluidDomain",
     "MeshSizing",
     "PRESETS",
+    "ElasticMedium",
+    "AcousticMedium",
+    "SizingSolid",
     "sizing_preset",
     "cached_glider_mesh",
     "cached_ring_mesh",

@@ -26,10 +26,9 @@ from dataclasses import asdict, dataclass
 
 import gmsh
 
-from vibroacoustic import _validate as check
-from vibroacoustic.materials import WATER, FluidMaterial
-
+from . import _validate as check
 from ._gmsh import GmshError
+from ._media import AcousticMedium
 
 __all__ = ["FluidDomain", "add_fluid_domain", "enclosing_sphere"]
 
@@ -40,8 +39,10 @@ class FluidDomain:
 
     Parameters
     ----------
-    material : FluidMaterial, optional
-        The fluid (default water); used for element sizes.
+    material : AcousticMedium
+        The fluid, e.g. :data:`vibroacoustic.materials.WATER`: anything with a ``name``,
+        a ``density`` (kg/m^3) and a ``sound_speed`` (m/s). Only its sound speed shapes
+        the mesh (the fluid's element size).
     clearance : float, optional
         Distance from the corners of the structure's bounding box to the fluid/PML
         interface, m (> 0, default 0.2). Ignored if ``radius`` is given.
@@ -51,16 +52,18 @@ class FluidDomain:
         Radius of the fluid/PML interface, m. Must enclose the structure's bounding box.
     """
 
-    material: FluidMaterial = WATER
+    material: AcousticMedium
     clearance: float = 0.2
     pml_thickness: float = 0.25
     radius: float | None = None
 
     def __post_init__(self) -> None:
-        if not isinstance(self.material, FluidMaterial):
+        if not isinstance(self.material, AcousticMedium):
             raise ValueError(
-                f"material={self.material!r} is not allowed: must be a FluidMaterial"
+                f"material={self.material!r} is not allowed: must be an acoustic medium with "
+                f"a name, a density and a sound_speed (e.g. vibroacoustic.materials.WATER)"
             )
+        check.positive("material.sound_speed", self.material.sound_speed)
         object.__setattr__(self, "clearance", check.positive("clearance", self.clearance))
         object.__setattr__(
             self, "pml_thickness", check.positive("pml_thickness", self.pml_thickness)

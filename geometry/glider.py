@@ -48,31 +48,18 @@ from dataclasses import asdict, dataclass, fields
 
 import gmsh
 
-from vibroacoustic import _validate as check
-from vibroacoustic.materials import ALUMINIUM, RUBBER, SolidMaterial
-
+from . import _validate as check
 from . import names
 from ._gmsh import GmshError, gmsh_session
 from .rings import MIN_GAP_ANGLE, RingGeometry, add_ring
 
 __all__ = [
     "GliderGeometry",
-    "PartProperties",
-    "ISOLATION_CONFIGURATIONS",
-    "material_map",
+    "PartGeometry",
     "add_glider_volumes",
-    "part_properties",
-    "lumped_masses",
+    "part_geometry",
     "MIN_PART_SIZE",
 ]
-
-#: Isolation configurations: which ring volumes are rubber (the rest are aluminium,
-#: i.e. rigidly bonded). All three share one mesh.
-ISOLATION_CONFIGURATIONS: dict[str, tuple[str, ...]] = {
-    "none": (),
-    "single_stage": (names.RING1,),
-    "two_stage": (names.RING1, names.RING2),
-}
 
 #: Smallest radius or wall a derived dimension may have, m. Below it a part is a sliver
 #: that no sensible mesh of this model resolves.
@@ -284,58 +271,26 @@ class GliderGeometry:
 
 
 @dataclass(frozen=True)
-class PartProperties:
-    """Volume, mass and centre of gravity of one part.
+class PartGeometry:
+    """Volume, centre of gravity and inertia per unit density of one part.
+
+    A part of uniform density ``rho`` (kg/m^3) has mass ``rho * volume`` (kg) and inertia
+    tensor ``rho * inertia_per_density`` (kg m^2); which material fills a part is the
+    model's choice (:func:`vibroacoustic.models.isolation.part_properties`).
 
     Attributes
     ----------
     volume : float
         m^3.
-    mass : float
-        kg.
     centre_of_gravity : tuple of float
-        ``(x, y, z)``, m.
-    inertia : tuple of tuple of float
-        Inertia tensor about the centre of gravity, kg m^2.
-    material : str
-        Name of the material the mass was computed with.
+        ``(x, y, z)`` of the centroid, m.
+    inertia_per_density : tuple of tuple of float
+        Inertia tensor about the centroid divided by the density, m^5.
     """
 
     volume: float
-    mass: float
     centre_of_gravity: tuple[float, float, float]
-    inertia: tuple[tuple[float, float, float], ...]
-    material: str
-
-
-def material_map(
-    configuration: str,
-    *,
-    structure: SolidMaterial = ALUMINIUM,
-    rubber: SolidMaterial = RUBBER,
-) -> dict[str, SolidMaterial]:
-    """Material of each structural volume for an isolation configuration.
-
-    Parameters
-    ----------
-    configuration : {"none", "single_stage", "two_stage"}
-        ``none``: both rings are aluminium (rigid bonding); ``single_stage``: ring 1
-        rubber, ring 2 aluminium; ``two_stage``: both rings rubber.
-    structure, rubber : SolidMaterial, optional
-        Materials (defaults: Table 1 of the paper).
-
-    Returns
-    -------
-    dict
-        Volume name (:data:`geometry.names.STRUCTURE_VOLUMES`) to material.
-    """
-    if configuration not in ISOLATION_CONFIGURATIONS:
-        raise ValueError(
-            f"configuration={configuration!r} is not allowed: must be one of "
-            f"{sorted(ISOLATION_CONFIGURATIONS)}"
-        )
-    soft = ISOLATION_CONFIGURATIONS[configuration]
-    return {v: (rubber if v in soft else structure) for v in names.STRUCTURE_VOLUMES}
+    inertia_per_density: tuple[tuple[float, float, float], ...]
 
 
 def add_glider_volumes(glider: GliderGeometry) -> dict[str, list[int]]:
@@ -379,39 +334,28 @@ def add_glider_volumes(glider: GliderGeometry) -> dict[str, list[int]]:
     return vols
 
 
-def part_properties(
-    glider: GliderGeometry,
-    configuration: str = "two_stage",
-    *,
-    materials: dict[str, SolidMaterial] | None = None,
-) -> dict[str, PartProperties]:
-    """Volumes, masses, centres of gravity and inertia of every structural part.
+def part_geometry(glider: GliderGeometry) -> dict[str, PartGeometry]:
+    """Volume, centroid and inertia per unit density of every structural part.
 
-    Computed from the exact CAD solids (OpenCASCADE), not from a mesh.
+    Computed from the exact CAD solids (OpenCASCADE), not from a mesh; a part made of
+    several solids (the wing's two plates) is summed, its inertia shifted to the part's
+    centroid by the parallel-axis theorem.
 
     Parameters
     ----------
     glider : GliderGeometry
         The dimensions.
-    configuration : str, optional
-        Isolation configuration for :func:`material_map` (the ring densities depend on it).
-    materials : dict, optional
-        Volume name to material; overrides ``configuration``.
 
     Returns
     -------
     dict
-        Volume name to :class:`PartProperties`.
+        Volume name (:data:`geometry.names.STRUCTURE_VOLUMES`) to :class:`PartGeometry`.
     """
-    mats = materials if materials is not None else material_map(configuration)
-    out: dict[str, PartProperties] = {}
+    out: dict[str, PartGeometry] = {}
     with gmsh_session("glider-properties"):
         vols = add_glider_volumes(glider)
         gmsh.model.occ.synchronize()
         for name, tags in vols.items():
-            if name not in mats:
-                raise ValueError(f"materials has no entry for volume {name!r}")
-            rho = mats[name].density
             vol = 0.0
             first = [0.0, 0.0, 0.0]
             second = [[0.0] * 3 for _ in range(3)]
@@ -430,27 +374,11 @@ def part_properties(
             cog = tuple(f / vol for f in first)
             inertia = tuple(
                 tuple(
-                    rho * (second[i][k] - vol * ((sum(cc * cc for cc in cog) if i == k else 0.0)
-                                                 - cog[i] * cog[k]))
+                    second[i][k] - vol * ((sum(cc * cc for cc in cog) if i == k else 0.0)
+                                          - cog[i] * cog[k])
                     for k in range(3)
                 )
                 for i in range(3)
             )
-            out[name] = PartProperties(vol, rho * vol, cog, inertia, mats[name].name)  # type: ignore[arg-type]
+            out[name] = PartGeometry(vol, cog, inertia)  # type: ignore[arg-type]
     return out
-
-
-def lumped_masses(properties: dict[str, PartProperties]) -> tuple[float, float, float]:
-    """Masses ``(m_A, m_B, m_C)`` of the paper's 3-DOF model from the part properties, kg.
-
-    ``m_A`` is the power module, ``m_B`` the battery, ``m_C`` the frame and wing; the mass
-    of each ring is split equally between the two parts it joins.
-    """
-    m = {k: p.mass for k, p in properties.items()}
-    r1 = 0.5 * m[names.RING1]
-    r2 = 0.5 * m[names.RING2]
-    return (
-        m[names.POWER_MODULE] + r1,
-        m[names.BATTERY] + r1 + r2,
-        m[names.FRAME] + m[names.WING] + r2,
-    )

@@ -24,8 +24,6 @@ from pathlib import Path
 
 import gmsh
 
-from vibroacoustic.materials import ALUMINIUM, RUBBER, SolidMaterial
-
 from . import names
 from ._gmsh import (
     GmshError,
@@ -38,14 +36,37 @@ from ._gmsh import (
 )
 from .fluid import FluidDomain, add_fluid_domain
 from .glider import GliderGeometry, add_glider_volumes
-from .sizing import MeshSizing, fluid_element_size, sizing_preset, structural_element_size
+from .sizing import (
+    ElasticMedium,
+    MeshSizing,
+    SizingSolid,
+    fluid_element_size,
+    sizing_preset,
+    structural_element_size,
+)
 
-__all__ = ["MeshReport", "build_glider_mesh", "glider_element_sizes", "GROWTH"]
+__all__ = [
+    "MeshReport",
+    "build_glider_mesh",
+    "glider_element_sizes",
+    "GROWTH",
+    "SIZING_STRUCTURE",
+    "SIZING_RUBBER",
+]
 
 logger = logging.getLogger(__name__)
 
 #: Element growth rate away from the wet surface in the fluid (size gain per unit distance).
 GROWTH = 0.3
+
+#: The solids the glider mesh is sized for, whatever the isolation configuration: the
+#: parts in the aluminium of the paper's Table 1 and both rings in its rubber, the softest
+#: material a ring takes, so that one mesh serves every configuration. Only element sizes
+#: depend on them (the model's materials are chosen in
+#: :mod:`vibroacoustic.models.isolation`; a test checks that these are its defaults).
+SIZING_STRUCTURE = SizingSolid("aluminium", 2780.0, 7.2e10, 0.3)
+#: See :data:`SIZING_STRUCTURE`.
+SIZING_RUBBER = SizingSolid("rubber", 1100.0, 1.0e7, 0.49)
 
 
 @dataclass(frozen=True)
@@ -90,8 +111,8 @@ def glider_element_sizes(
     sizing: MeshSizing,
     *,
     fluid: FluidDomain | None = None,
-    structure: SolidMaterial = ALUMINIUM,
-    rubber: SolidMaterial = RUBBER,
+    structure: ElasticMedium = SIZING_STRUCTURE,
+    rubber: ElasticMedium = SIZING_RUBBER,
 ) -> dict[str, float]:
     """Target element size of every volume group, m.
 
@@ -100,6 +121,19 @@ def glider_element_sizes(
     each ring (in rubber) from its radial thickness. Curved thin walls are further limited
     to ``sqrt(2 r t)``, the size whose chord sagitta is a quarter of the wall, when the
     mesh is curved (``element_order=2``): larger curved elements fold over a thin wall.
+
+    Parameters
+    ----------
+    glider : GliderGeometry
+        The dimensions.
+    sizing : MeshSizing
+        Frequency, elements per wavelength and bounds.
+    fluid : FluidDomain, optional
+        Also size the fluid (from its medium's sound speed) and the PML.
+    structure, rubber : ElasticMedium, optional
+        The solids the parts and the rings are sized for (default
+        :data:`SIZING_STRUCTURE` and :data:`SIZING_RUBBER`, the meshes
+        :func:`build_glider_mesh` writes).
     """
     g = glider
     walls = {

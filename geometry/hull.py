@@ -23,11 +23,10 @@ import numpy as np
 import trimesh
 from scipy.spatial import cKDTree
 
-from vibroacoustic import _validate as check
-from vibroacoustic.materials import ALUMINIUM, SolidMaterial
-
+from . import _validate as check
 from . import names
 from ._gmsh import GmshError, add_physical, gmsh_session, write_msh
+from ._media import ElasticMedium
 
 __all__ = [
     "HullError",
@@ -208,17 +207,18 @@ def load_hull(
     return mesh
 
 
-def hull_properties(mesh: trimesh.Trimesh, density: float | SolidMaterial = ALUMINIUM) -> HullProperties:
+def hull_properties(mesh: trimesh.Trimesh, density: float | ElasticMedium) -> HullProperties:
     """Volume, area, mass, centre of gravity and inertia of the solid body.
 
     Parameters
     ----------
     mesh : trimesh.Trimesh
         A checked hull surface in metres.
-    density : float or SolidMaterial, optional
-        Uniform density, kg/m^3 (default aluminium).
+    density : float or ElasticMedium
+        Uniform density, kg/m^3 (> 0), or a material whose ``density`` it is, e.g.
+        :data:`vibroacoustic.materials.ALUMINIUM`.
     """
-    rho = density.density if isinstance(density, SolidMaterial) else check.positive("density", density)
+    rho = check.positive("density", getattr(density, "density", density))
     props = mesh.mass_properties  # unit density
     inertia = np.asarray(props["inertia"]) * rho  # about the centre of mass
     return HullProperties(

@@ -26,7 +26,7 @@ Volumes (dimension 3); every tetrahedron is in exactly one of them:
     Perfectly matched layer around the fluid (only with a fluid domain).
 
 Which of ``ring1`` and ``ring2`` is rubber and which is aluminium is decided by the
-isolation configuration (:func:`geometry.glider.material_map`), not by the mesh: all
+isolation configuration (:func:`vibroacoustic.models.isolation.material_map`), not by the mesh: all
 three configurations share one mesh.
 
 Surfaces (dimension 2), with the side their normals point *away from* in

@@ -23,8 +23,7 @@ from pathlib import Path
 
 import gmsh
 
-from vibroacoustic import _validate as check
-
+from . import _validate as check
 from . import names
 from ._gmsh import (
     GmshError,

@@ -15,6 +15,12 @@ Structure
     ``thin_floor * t`` (with quadratic elements one or two elements through the wall carry
     bending), nor below ``min_size``; no element is larger than ``max_size``.
 
+Materials enter only through these wave speeds: any object with the attributes of
+:class:`ElasticMedium` (density, Young's modulus, Poisson ratio, shear wave speed) or
+:class:`AcousticMedium` (density, sound speed), such as
+:class:`vibroacoustic.materials.SolidMaterial` and ``FluidMaterial``, or a
+:class:`SizingSolid` of plain numbers.
+
 Presets (:data:`PRESETS`):
 
 ``coarse``
@@ -28,7 +34,7 @@ Presets (:data:`PRESETS`):
     Straight sides are needed
     at this size: a curved element much larger than ``sqrt(2 r t)`` folds over the 8 mm
     hull; the price is polygonal cylinders (3-4 % less volume and mass with 12
-    segments a turn; :func:`geometry.glider.part_properties` gives the exact values).
+    segments a turn; :func:`geometry.glider.part_geometry` gives the exact volumes).
 ``reference``
     The studies: 2 kHz (the paper's band), 5 per wavelength with quadratic elements.
 ``fine``
@@ -40,10 +46,13 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, replace
 
-from vibroacoustic import _validate as check
-from vibroacoustic.materials import FluidMaterial, SolidMaterial
+from . import _validate as check
+from ._media import AcousticMedium, ElasticMedium, SizingSolid
 
 __all__ = [
+    "ElasticMedium",
+    "AcousticMedium",
+    "SizingSolid",
     "MeshSizing",
     "PRESETS",
     "sizing_preset",
@@ -179,13 +188,14 @@ def sizing_preset(name: str | MeshSizing) -> MeshSizing:
     return PRESETS[name]
 
 
-def bending_wavelength(material: SolidMaterial, thickness: float, frequency: float) -> float:
+def bending_wavelength(material: ElasticMedium, thickness: float, frequency: float) -> float:
     """Bending (flexural) wavelength of a thin plate, m.
 
     Parameters
     ----------
-    material : SolidMaterial
-        Plate material.
+    material : ElasticMedium
+        Plate material (density, Young's modulus and Poisson ratio), e.g. a
+        :class:`vibroacoustic.materials.SolidMaterial`.
     thickness : float
         Plate thickness ``t``, m.
     frequency : float
@@ -199,14 +209,15 @@ def bending_wavelength(material: SolidMaterial, thickness: float, frequency: flo
     return 2.0 * math.pi * (d / (material.density * t)) ** 0.25 / math.sqrt(omega)
 
 
-def structural_wavelength(material: SolidMaterial, thickness: float, frequency: float) -> float:
-    """Shortest of the shear and plate-bending wavelengths of a part, m."""
+def structural_wavelength(material: ElasticMedium, thickness: float, frequency: float) -> float:
+    """Shortest of the shear and plate-bending wavelengths of a part of wall ``thickness``
+    (m) at ``frequency`` (Hz), m."""
     shear = material.shear_wave_speed / check.positive("frequency", frequency)
     return min(shear, bending_wavelength(material, thickness, frequency))
 
 
 def structural_element_size(
-    material: SolidMaterial, thickness: float, sizing: MeshSizing
+    material: ElasticMedium, thickness: float, sizing: MeshSizing
 ) -> float:
     """Element size for a part of wall ``thickness`` made of ``material``, m."""
     lam = structural_wavelength(material, thickness, sizing.f_max)
@@ -215,7 +226,8 @@ def structural_element_size(
     return min(h, sizing.max_size)
 
 
-def fluid_element_size(fluid: FluidMaterial, sizing: MeshSizing) -> float:
-    """Element size in the fluid, ``c / (f_max n_f)`` within the bounds, m."""
+def fluid_element_size(fluid: AcousticMedium, sizing: MeshSizing) -> float:
+    """Element size in the fluid of sound speed ``fluid.sound_speed`` (m/s),
+    ``c / (f_max n_f)`` within the bounds, m."""
     h = fluid.sound_speed / (sizing.f_max * sizing.fluid_elements_per_wavelength)
     return min(max(h, sizing.min_size), sizing.fluid_max_size)

@@ -34,8 +34,7 @@ from pathlib import Path
 import gmsh
 import numpy as np
 
-from vibroacoustic import _validate as check
-
+from . import _validate as check
 from . import names
 from ._gmsh import GmshError, add_physical, gmsh_session, write_msh
 

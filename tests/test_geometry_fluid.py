@@ -13,7 +13,7 @@ from geometry import names
 from geometry.fluid import FluidDomain, enclosing_sphere
 from geometry.glider import GliderGeometry
 from geometry.glider_mesh import build_glider_mesh
-from vibroacoustic.materials import AIR
+from vibroacoustic.materials import AIR, WATER
 from vibroacoustic.mesh import (
     boundary_areas,
     interface_is_conforming,
@@ -29,7 +29,7 @@ G = GliderGeometry()
 def wet(tmp_path_factory):
     path = tmp_path_factory.mktemp("fluid") / "wet.msh"
     start = time.perf_counter()
-    report = build_glider_mesh(path, G, fluid=FluidDomain(), sizing="coarse")
+    report = build_glider_mesh(path, G, fluid=FluidDomain(WATER), sizing="coarse")
     seconds = time.perf_counter() - start
     return report, load_mesh(path), seconds
 
@@ -79,7 +79,7 @@ def test_sphere_volumes(wet):
     report, mesh, _ = wet
     (_, radius) = report.sphere
     vols = subdomain_volumes(mesh)
-    outer = 4.0 / 3.0 * np.pi * (radius + FluidDomain().pml_thickness) ** 3
+    outer = 4.0 / 3.0 * np.pi * (radius + FluidDomain(WATER).pml_thickness) ** 3
     assert sum(vols.values()) == pytest.approx(outer, rel=0.05)
     areas = boundary_areas(mesh)
     assert areas[names.PML_OUTER] == pytest.approx(4 * np.pi * (radius + 0.25) ** 2, rel=0.05)
@@ -103,7 +103,7 @@ def test_sphere_encloses_the_structure():
     (exact arithmetic)."""
     lower, upper = G.bounding_box
     centre, reach = enclosing_sphere(lower, upper)
-    c, r = FluidDomain(clearance=0.3).sphere(lower, upper)
+    c, r = FluidDomain(WATER, clearance=0.3).sphere(lower, upper)
     assert c == centre and r == pytest.approx(reach + 0.3)
 
 
@@ -119,7 +119,22 @@ def test_sphere_encloses_the_structure():
 def test_bad_fluid_parameters(kwargs, name):
     """Each bad value raises ValueError naming the parameter."""
     with pytest.raises(ValueError, match=name):
-        FluidDomain(**kwargs)
+        FluidDomain(**{"material": WATER, **kwargs})
+
+
+def test_fluid_medium_is_any_object_with_a_sound_speed():
+    """The domain takes any acoustic medium (structural typing, no material library): a
+    plain object with name, density and sound_speed sizes the fluid like WATER does."""
+    from types import SimpleNamespace
+
+    from geometry.glider_mesh import glider_element_sizes
+    from geometry.sizing import PRESETS
+
+    plain = SimpleNamespace(name="water", density=1000.0, sound_speed=1500.0)
+    sizes = glider_element_sizes(G, PRESETS["coarse"], fluid=FluidDomain(plain))
+    assert sizes == glider_element_sizes(G, PRESETS["coarse"], fluid=FluidDomain(WATER))
+    with pytest.raises(ValueError, match="material.sound_speed"):
+        FluidDomain(SimpleNamespace(name="x", density=1.0, sound_speed=-1.0))
 
 
 def test_structure_crossing_the_fluid_boundary_is_refused():

@@ -1,4 +1,4 @@
-"""The glider: parameters, exact part properties, meshes with all named groups."""
+"""The glider: parameters, exact part geometry, meshes with all named groups."""
 
 from __future__ import annotations
 
@@ -8,14 +8,14 @@ import numpy as np
 import pytest
 
 from geometry import names
-from geometry.glider import (
-    GliderGeometry,
-    lumped_masses,
-    material_map,
-    part_properties,
+from geometry.glider import GliderGeometry, part_geometry
+from geometry.glider_mesh import (
+    SIZING_RUBBER,
+    SIZING_STRUCTURE,
+    build_glider_mesh,
+    glider_element_sizes,
 )
-from geometry.glider_mesh import build_glider_mesh
-from geometry.sizing import PRESETS
+from geometry.sizing import PRESETS, SizingSolid
 from vibroacoustic.materials import ALUMINIUM, RUBBER
 from vibroacoustic.mesh import interface_is_conforming, load_mesh, node_count, subdomain_volumes
 
@@ -68,38 +68,46 @@ def test_default_dimensions_are_glider_like():
 def test_cad_volumes_match_closed_form():
     """OpenCASCADE volumes equal the closed forms to 1e-9 relative (both exact; the
     tolerance only absorbs OCC's numerical integration)."""
-    props = part_properties(G)
+    parts = part_geometry(G)
+    assert set(parts) == set(names.STRUCTURE_VOLUMES)
     for name, v in closed_form_volumes(G).items():
-        assert props[name].volume == pytest.approx(v, rel=1e-9), name
+        assert parts[name].volume == pytest.approx(v, rel=1e-9), name
 
 
-def test_masses_and_centres_of_gravity():
-    """Masses are density x volume for the configuration's materials (exact); the power
-    module's centre of gravity is its mid-length on the axis; the C-ring's is shifted
-    to +z by its bottom gap, by (2/3) sin(g/2) (r_o^3 - r_i^3)/(r_o^2 - r_i^2)/(pi - g/2)."""
-    two = part_properties(G, "two_stage")
-    none = part_properties(G, "none")
-    assert two[names.RING1].mass == pytest.approx(RUBBER.density * two[names.RING1].volume)
-    assert none[names.RING1].mass == pytest.approx(ALUMINIUM.density * none[names.RING1].volume)
-    cog = two[names.POWER_MODULE].centre_of_gravity
-    assert cog == pytest.approx((G.power_module_length / 2, 0.0, 0.0), abs=1e-12)
+def test_centres_of_gravity_and_inertia_per_density():
+    """The power module's centroid is its mid-length on the axis and its inertia per unit
+    density that of a solid cylinder, V r^2 / 2 about the axis and V (3 r^2 + L^2) / 12
+    across it; the C-ring's centroid is shifted to +z by its bottom gap, by
+    (2/3) sin(g/2) (r_o^3 - r_i^3)/(r_o^2 - r_i^2)/(pi - g/2). All exact: 1e-9 relative
+    absorbs OCC's numerical integration."""
+    parts = part_geometry(G)
+    pm = parts[names.POWER_MODULE]
+    assert pm.centre_of_gravity == pytest.approx((G.power_module_length / 2, 0.0, 0.0),
+                                                 abs=1e-12)
+    r, length = G.power_module_radius, G.power_module_length
+    j = np.array(pm.inertia_per_density)
+    assert j[0, 0] == pytest.approx(pm.volume * r**2 / 2, rel=1e-9)
+    assert j[1, 1] == pytest.approx(pm.volume * (3 * r**2 + length**2) / 12, rel=1e-9)
+    assert np.abs(j - np.diag(np.diag(j))).max() < 1e-9 * j.max()
     ri, ro, g = G.ring2.inner_radius, G.ring2.outer_radius, G.ring2_gap_angle
     zc = (2 / 3) * math.sin(g / 2) * (ro**3 - ri**3) / (ro**2 - ri**2) / (math.pi - g / 2)
-    assert two[names.RING2].centre_of_gravity[2] == pytest.approx(zc, rel=1e-9)
-    m_a, m_b, m_c = lumped_masses(two)
-    total = sum(p.mass for p in two.values())
-    assert m_a + m_b + m_c == pytest.approx(total, rel=1e-12)
-    assert 10 < m_a < 30 and 10 < m_b < 50 and 10 < m_c < 30
+    assert parts[names.RING2].centre_of_gravity[2] == pytest.approx(zc, rel=1e-9)
 
 
-def test_material_map_configurations():
-    """none: both rings aluminium; single_stage: ring 1 rubber; two_stage: both rubber."""
-    assert material_map("none")[names.RING1] is ALUMINIUM
-    assert material_map("single_stage")[names.RING1] is RUBBER
-    assert material_map("single_stage")[names.RING2] is ALUMINIUM
-    assert material_map("two_stage")[names.RING2] is RUBBER
-    with pytest.raises(ValueError, match="configuration"):
-        material_map("three_stage")
+def test_element_sizes_take_any_elastic_medium():
+    """The glider mesh is sized for the solids of geometry.glider_mesh (no material
+    library needed), and those are the model's Table 1 aluminium and rubber: the sizes
+    are bit-identical with either, so cached meshes and DOF counts do not depend on which
+    is passed."""
+    for preset in PRESETS.values():
+        assert glider_element_sizes(G, preset) == glider_element_sizes(
+            G, preset, structure=ALUMINIUM, rubber=RUBBER)
+    for sizing_solid, material in ((SIZING_STRUCTURE, ALUMINIUM), (SIZING_RUBBER, RUBBER)):
+        for attr in ("density", "youngs_modulus", "poisson_ratio", "shear_wave_speed"):
+            assert getattr(sizing_solid, attr) == getattr(material, attr), attr
+    stiff = SizingSolid("steel", 7850.0, 2.1e11, 0.3)
+    ring = glider_element_sizes(G, PRESETS["reference"], rubber=stiff)[names.RING1]
+    assert ring > glider_element_sizes(G, PRESETS["reference"])[names.RING1]
 
 
 def test_vacuo_mesh_has_every_group(vacuo):

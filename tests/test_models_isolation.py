@@ -1,0 +1,100 @@
+"""Isolation configurations: the registry, the material of each part, part masses."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from geometry import names
+from geometry.glider import GliderGeometry, part_geometry
+from vibroacoustic.lumped.glider import lumped_masses
+from vibroacoustic.materials import ALUMINIUM, RUBBER, SolidMaterial
+from vibroacoustic.models.isolation import (
+    CONFIGURATIONS,
+    ISOLATION_CONFIGURATIONS,
+    REFERENCE_CONFIGURATION,
+    material_map,
+    part_properties,
+)
+
+G = GliderGeometry()
+
+
+@pytest.fixture(scope="module")
+def two_stage():
+    return part_properties(G, "two_stage")
+
+
+def test_registry_names_the_rubber_rings():
+    """One entry per configuration, each naming ring volumes only; the reference has no
+    rubber; the registry cannot be changed in place (no global mutable state)."""
+    assert list(ISOLATION_CONFIGURATIONS) == ["none", "single_stage", "two_stage"]
+    assert CONFIGURATIONS == tuple(ISOLATION_CONFIGURATIONS)
+    assert ISOLATION_CONFIGURATIONS[REFERENCE_CONFIGURATION] == ()
+    for rubber in ISOLATION_CONFIGURATIONS.values():
+        assert set(rubber) <= set(names.ISOLATOR_VOLUMES)
+    with pytest.raises(TypeError):
+        ISOLATION_CONFIGURATIONS["three_stage"] = (names.RING1,)  # type: ignore[index]
+
+
+def test_material_map_configurations():
+    """none: both rings aluminium; single_stage: ring 1 rubber; two_stage: both rubber;
+    the other parts are the structure's material in every configuration."""
+    assert material_map("none")[names.RING1] is ALUMINIUM
+    assert material_map("single_stage")[names.RING1] is RUBBER
+    assert material_map("single_stage")[names.RING2] is ALUMINIUM
+    assert material_map("two_stage")[names.RING2] is RUBBER
+    for configuration in ISOLATION_CONFIGURATIONS:
+        mats = material_map(configuration)
+        assert set(mats) == set(names.STRUCTURE_VOLUMES)
+        assert all(mats[v] is ALUMINIUM for v in names.STRUCTURE_VOLUMES
+                   if v not in names.ISOLATOR_VOLUMES)
+    with pytest.raises(ValueError, match=r"configuration='three_stage' is not allowed: must "
+                                         r"be one of \['none', 'single_stage', 'two_stage'\]"):
+        material_map("three_stage")
+
+
+def test_material_map_takes_other_materials():
+    steel = SolidMaterial("steel", 7850.0, 2.1e11, 0.3)
+    soft = SolidMaterial("soft", 1000.0, 2e6, 0.49)
+    mats = material_map("single_stage", structure=steel, rubber=soft)
+    assert mats[names.RING1] is soft and mats[names.RING2] is steel
+    assert mats[names.FRAME] is steel
+
+
+def test_masses_are_density_times_cad_volume(two_stage):
+    """Mass = rho V and inertia = rho x the inertia per unit density of the CAD part, for
+    the configuration's materials (exact: the same products as the CAD values)."""
+    parts = part_geometry(G)
+    none = part_properties(G, "none")
+    for name, part in parts.items():
+        rho = RUBBER.density if name in names.ISOLATOR_VOLUMES else ALUMINIUM.density
+        p = two_stage[name]
+        assert p.volume == part.volume
+        assert p.mass == rho * part.volume
+        assert p.centre_of_gravity == part.centre_of_gravity
+        np.testing.assert_array_equal(p.inertia, rho * np.array(part.inertia_per_density))
+        assert p.material == ("rubber" if name in names.ISOLATOR_VOLUMES else "aluminium")
+    assert none[names.RING1].mass == ALUMINIUM.density * parts[names.RING1].volume
+
+
+def test_explicit_materials_override_the_configuration(two_stage):
+    """``materials`` replaces the configuration; a missing part is named."""
+    same = part_properties(G, "none", materials=material_map("two_stage"))
+    assert same == two_stage
+    partial = {k: v for k, v in material_map("none").items() if k != names.WING}
+    with pytest.raises(ValueError, match="materials has no entry for volume 'wing'"):
+        part_properties(G, materials=partial)
+    with pytest.raises(ValueError, match="configuration='x' is not allowed"):
+        part_properties(G, "x")
+
+
+def test_lumped_masses_split_the_rings(two_stage):
+    """m_A + m_B + m_C is the total mass (each ring split between its two neighbours,
+    exact to rounding), and the parts weigh what real glider modules do (10-50 kg)."""
+    m_a, m_b, m_c = lumped_masses(two_stage)
+    total = sum(p.mass for p in two_stage.values())
+    assert m_a + m_b + m_c == pytest.approx(total, rel=1e-12)
+    assert m_a == pytest.approx(two_stage[names.POWER_MODULE].mass
+                                + 0.5 * two_stage[names.RING1].mass, rel=1e-15)
+    assert 10 < m_a < 30 and 10 < m_b < 50 and 10 < m_c < 30
