@@ -76,13 +76,13 @@ def atomic_path(target: str | os.PathLike[str], *, suffix: str | None = None
 
 
 @contextlib.contextmanager
-def atomic_write(target: str | os.PathLike[str], mode: str = "w") -> Iterator[IO[Any]]:
-    """Open a temporary file beside ``target``; rename it onto ``target`` when the block
+def atomic_write(path: str | os.PathLike[str], mode: str = "w") -> Iterator[IO[Any]]:
+    """Open a temporary file beside ``path``; rename it onto ``path`` when the block
     succeeds (:func:`atomic_path`).
 
     Parameters
     ----------
-    target : path-like
+    path : path-like
         The final file.
     mode : str, optional
         :func:`open` mode of the temporary file: ``"w"`` (text, default) or ``"wb"``.
@@ -92,5 +92,5 @@ def atomic_write(target: str | os.PathLike[str], mode: str = "w") -> Iterator[IO
     file object
         The open temporary file; it is closed before the rename.
     """
-    with atomic_path(target, suffix=".tmp") as tmp, open(tmp, mode) as handle:
+    with atomic_path(path, suffix=".tmp") as tmp, open(tmp, mode) as handle:
         yield handle
