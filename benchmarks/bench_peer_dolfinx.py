@@ -6,7 +6,7 @@ in vacuo:
 
 * P2 (quadratic) elasticity, free structure (no supports), isoparametric on ``tetra10``
   meshes; quadrature degree 4 everywhere (the package's ``intorder=4``);
-* materials per volume (``geometry.glider.material_map(configuration)``), complex Lamé
+* materials per volume (``vibroacoustic.models.isolation.material_map(configuration)``), complex Lamé
   parameters ``lambda*, mu*`` as the package computes them (``E (1 + i eta)``);
 * the rubber rings (``ring1``, ``ring2``) in the mixed Taylor-Hood P2/P1 form
   ``2 mu eps(u):eps(v) + p div v + q div u - p q / lambda`` (``--form mixed``, default;

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import json
+import os
 
 import gmsh
+import pytest
 
 from geometry.cache import cached_mesh, cached_ring_mesh, mesh_cache_key
 from geometry.rings import RingGeometry
@@ -63,3 +65,40 @@ def test_structure_mesh_ignores_fluid_sizing(tmp_path):
     first = cached_glider_mesh(g, fluid=None, sizing=coarse, cache_dir=tmp_path)
     assert cached_glider_mesh(g, fluid=None, sizing=other, cache_dir=tmp_path) == first
     assert len(list(tmp_path.glob("*.msh"))) == 1
+
+
+def test_atomic_path_renames_on_success_with_the_usual_permissions(tmp_path):
+    """The block writes a temporary file beside the target (named with the target's
+    extension, for writers that pick the format from it); on success it replaces the
+    target with mode 0o666 & ~umask, and nothing else is left in the folder."""
+    from geometry._files import atomic_path
+
+    target = tmp_path / "sub" / "mesh.msh"
+    with atomic_path(target) as tmp:
+        assert tmp.parent == target.parent and tmp.name.endswith(".tmp.msh")
+        tmp.write_text("new")
+    assert target.read_text() == "new"
+    mask = os.umask(0)
+    os.umask(mask)
+    assert target.stat().st_mode & 0o777 == 0o666 & ~mask
+    assert os.listdir(target.parent) == ["mesh.msh"]
+
+
+def test_atomic_write_failure_keeps_the_old_file(tmp_path):
+    """A block that raises leaves the old content and no temporary file; the result
+    writers' atomic_write is this one."""
+    from geometry._files import atomic_write
+    from vibroacoustic import results
+
+    assert results.atomic_write is atomic_write
+    target = tmp_path / "meta.json"
+    target.write_text("old")
+    with pytest.raises(RuntimeError, match="crash"):
+        with atomic_write(target) as handle:
+            handle.write("half")
+            raise RuntimeError("crash")
+    assert target.read_text() == "old"
+    assert os.listdir(tmp_path) == ["meta.json"]
+    with atomic_write(target, "wb") as handle:
+        handle.write(b"\x00\x01")
+    assert target.read_bytes() == b"\x00\x01"

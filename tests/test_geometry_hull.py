@@ -42,6 +42,9 @@ def test_properties_of_a_cylinder_in_mm(stl_mm):
     assert p.mass == pytest.approx(ALUMINIUM.density * p.volume, rel=1e-12)
     assert p.centre_of_gravity == pytest.approx((0, 0, 0), abs=1e-9)
     assert p.inertia[2][2] == pytest.approx(0.5 * p.mass * R * R, rel=5e-3)
+    assert hull_properties(hull, ALUMINIUM.density) == p  # a number or a material
+    with pytest.raises(ValueError, match="density=-1.0 is not allowed"):
+        hull_properties(hull, -1.0)
 
 
 def test_wrong_units_are_caught(stl_mm):

@@ -81,3 +81,21 @@ def test_unknown_preset():
     """An unknown preset name is refused with the allowed names."""
     with pytest.raises(ValueError, match="coarse"):
         sizing_preset("medium")
+
+
+def test_any_object_with_the_wave_speeds_will_do():
+    """Sizing needs no material library: a SizingSolid of plain numbers, or any object with
+    density, youngs_modulus, poisson_ratio and shear_wave_speed, sizes a part exactly as
+    the equal SolidMaterial does; a fluid needs only its sound speed."""
+    from types import SimpleNamespace
+
+    from geometry.sizing import ElasticMedium, SizingSolid
+
+    s = PRESETS["reference"]
+    plain = SizingSolid("rubber", 1100.0, 1.0e7, 0.49)
+    assert isinstance(RUBBER, ElasticMedium) and isinstance(plain, ElasticMedium)
+    assert plain.shear_wave_speed == RUBBER.shear_wave_speed
+    assert structural_element_size(plain, 0.008, s) == structural_element_size(RUBBER, 0.008, s)
+    assert fluid_element_size(SimpleNamespace(sound_speed=1500.0), s) == fluid_element_size(WATER, s)
+    with pytest.raises(ValueError, match="poisson_ratio=0.5 is not allowed"):
+        SizingSolid("x", 1000.0, 1e9, 0.5)

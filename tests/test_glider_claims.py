@@ -27,7 +27,7 @@ import numpy as np
 import pytest
 
 from regression.once import once_per_session
-from studies._lumped_glider import lumped_glider
+from vibroacoustic.lumped.glider import lumped_glider
 from vibroacoustic.models.glider import CONFIGURATIONS, GliderSweep
 
 VACUUM_HZ = (10.0, 150.0, 200.0, 250.0, 300.0, 700.0, 1000.0, 1500.0, 2000.0)
@@ -244,7 +244,7 @@ def test_free_chain_closed_forms():
     ``sqrt(k_1 (1/m_A + 1/(m_B + m_C))) / 2 pi`` (perturbation ``~ k_1/k_2 = 1e-4``)."""
     import math
 
-    from studies._lumped_glider import FreeGliderChain
+    from vibroacoustic.lumped.glider import FreeGliderChain
 
     m = (15.0, 30.0, 17.0)
     chain = FreeGliderChain("single_stage", m, 8e6, 8e10)

@@ -34,7 +34,8 @@ import numpy as np
 
 from geometry import names
 from geometry.cache import cached_glider_mesh
-from geometry.glider import GliderGeometry, material_map
+from geometry.glider import GliderGeometry
+from vibroacoustic.models.isolation import material_map
 
 
 def export(sizing: str, configuration: str, out_dir: Path) -> dict:
