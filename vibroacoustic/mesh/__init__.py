@@ -4,12 +4,13 @@ Submodules
 ----------
 loader
     :func:`load_mesh` reads a ``.msh`` written by :mod:`geometry` into a
-    :class:`skfem.MeshTet1`/:class:`skfem.MeshTet2` with named subdomains and boundaries.
+    :class:`skfem.MeshTet1`/:class:`skfem.MeshTet2` with named subdomains and boundaries;
+    :func:`facet_sides` and :func:`orient_facets`, which side of a facet is which.
 measures
     Volumes of subdomains and areas of boundaries by quadrature on the loaded mesh.
 """
 
-from .loader import MeshTagError, load_mesh, mesh_from_meshio, orient_facets
+from .loader import MeshTagError, facet_sides, load_mesh, mesh_from_meshio, orient_facets
 from .measures import boundary_areas, interface_is_conforming, node_count, subdomain_volumes
 
 __all__ = [
@@ -17,6 +18,7 @@ __all__ = [
     "load_mesh",
     "mesh_from_meshio",
     "orient_facets",
+    "facet_sides",
     "subdomain_volumes",
     "boundary_areas",
     "interface_is_conforming",

@@ -31,7 +31,7 @@ from skfem.generic_utils import OrientedBoundary
 
 from geometry import names
 
-__all__ = ["MeshTagError", "load_mesh", "mesh_from_meshio", "orient_facets"]
+__all__ = ["MeshTagError", "facet_sides", "load_mesh", "mesh_from_meshio", "orient_facets"]
 
 logger = logging.getLogger(__name__)
 
@@ -45,6 +45,32 @@ class MeshTagError(ValueError):
 def _facet_keys(tri: np.ndarray, n: int) -> np.ndarray:
     s = np.sort(tri.astype(np.int64), axis=0)
     return (s[0] * n + s[1]) * n + s[2]
+
+
+def facet_sides(mesh: MeshTet1, facets: np.ndarray, element_mask: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Which sides of each facet lie in the flagged elements.
+
+    Parameters
+    ----------
+    mesh : skfem.MeshTet1
+        The mesh.
+    facets : ndarray of int
+        Facet indices.
+    element_mask : ndarray of bool, shape (nelements,)
+        True for the elements of interest (a structure, a fluid, ...).
+
+    Returns
+    -------
+    side0, side1 : ndarray of bool, shape (len(facets),)
+        ``side0[i]``: the element ``mesh.f2t[0, facets[i]]`` is flagged; ``side1[i]``: the
+        element ``mesh.f2t[1, facets[i]]`` exists (the facet is interior) and is flagged.
+        ``side0 | side1``: the facet touches the flagged elements; ``side0 & side1``: they
+        are on both sides; ``side0 != side1``: the facet separates them from the rest.
+    """
+    e0 = mesh.f2t[0, facets]
+    e1 = mesh.f2t[1, facets]
+    return element_mask[e0], np.where(e1 >= 0, element_mask[np.maximum(e1, 0)], False)
 
 
 def orient_facets(
@@ -77,10 +103,7 @@ def orient_facets(
     MeshTagError
         If a facet has the flagged volume on both sides or on neither.
     """
-    e0 = mesh.f2t[0, facets]
-    e1 = mesh.f2t[1, facets]
-    in0 = from_elements[e0]
-    in1 = np.where(e1 >= 0, from_elements[np.maximum(e1, 0)], False)
+    in0, in1 = facet_sides(mesh, facets, from_elements)
     ori = np.where(in1 & ~in0, 1, 0)
     bad = in0 == in1
     if bad.any():

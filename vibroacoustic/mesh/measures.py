@@ -11,6 +11,8 @@ import numpy as np
 from skfem import Basis, FacetBasis, MeshTet1, MeshTet2
 from skfem.element import ElementTetP0
 
+from .loader import facet_sides
+
 __all__ = ["subdomain_volumes", "boundary_areas", "interface_is_conforming", "node_count"]
 
 
@@ -38,14 +40,13 @@ def interface_is_conforming(mesh: MeshTet1, surface: str, side_a: str, side_b: s
     """Whether every facet of ``surface`` has an element of ``side_a`` on one side and of
     ``side_b`` on the other (i.e. the two volumes share the interface's nodes)."""
     facets = np.asarray(mesh.boundaries[surface])
-    e0, e1 = mesh.f2t[:, facets]
-    if np.any(e1 < 0):
-        return False
     a = np.zeros(mesh.t.shape[1], dtype=bool)
     b = np.zeros_like(a)
     a[mesh.subdomains[side_a]] = True
     b[mesh.subdomains[side_b]] = True
-    return bool(np.all((a[e0] & b[e1]) | (b[e0] & a[e1])))
+    a0, a1 = facet_sides(mesh, facets, a)  # side 1 of an exterior facet is in neither
+    b0, b1 = facet_sides(mesh, facets, b)
+    return bool(np.all((a0 & b1) | (b0 & a1)))
 
 
 def node_count(mesh: MeshTet1, subdomains: list[str] | tuple[str, ...], order: int) -> int:

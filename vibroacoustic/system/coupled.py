@@ -35,7 +35,7 @@ import scipy.sparse as sp
 from skfem import ElementTetP2, ElementVector, FacetBasis
 from skfem.generic_utils import OrientedBoundary
 
-from ..physics.coupling import pressure_traction_form, wet_surface_coupling_form
+from ..physics.coupling import wet_surface_coupling_form
 from ..materials import SolidMaterial
 from .acoustic import AcousticModel, AffineLoad, robust_mapping
 from .affine import MINUS_OMEGA_SQUARED, ONE, AffineOperator, Coefficient
@@ -161,17 +161,9 @@ class CoupledModel:
 
     def pressure_load(self, boundary: str, pressure: complex) -> np.ndarray:
         """Joint load of a uniform ``pressure`` (Pa) on a structural surface, pushing
-        against its outward normal (e.g. internal pressure on a cavity wall)."""
-        mesh = self.structure.mesh
-        facets = self.structure.facets(boundary)
-        solid = np.zeros(mesh.nelements, dtype=bool)
-        solid[self.structure.elements] = True
-        ori = np.where(solid[mesh.f2t[0, facets]], 0, 1)
-        fb = FacetBasis(mesh, ElementVector(ElementTetP2()),
-                        facets=OrientedBoundary(np.asarray(facets, np.int32), ori),
-                        mapping=robust_mapping(mesh))
-        vec = pressure_traction_form.assemble(fb, pressure=np.full(fb.dx.shape, complex(pressure)))
-        return self.structural_load(vec)
+        against its outward normal (e.g. internal pressure on a cavity wall):
+        :meth:`StructuralModel.pressure_load` in the joint numbering."""
+        return self.structural_load(self.structure.pressure_load(boundary, pressure))
 
     def fluid_load(self, load: AffineLoad) -> AffineLoad:
         """An acoustic load (e.g. a normal-velocity source) in the joint numbering."""

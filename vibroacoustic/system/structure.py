@@ -230,6 +230,36 @@ class StructuralModel:
         load = surface_traction(np.asarray(force, float) / self.area(boundary)).assemble(fb)
         return self._pad(load)
 
+    def pressure_load(self, boundary: str, pressure: complex) -> np.ndarray:
+        """Load vector of a uniform ``pressure`` (Pa) on the named boundary, pushing into
+        the structure (against its outward normal ``n``, as the fluid in a cavity would):
+        ``-int p (n . v) dS`` (:data:`~vibroacoustic.physics.coupling.pressure_traction_form`).
+
+        Raises
+        ------
+        ValueError
+            If the structure lies on both sides of some facets (no outward normal there)
+            or on neither.
+        """
+        # Imported here: acoustic.py (robust_mapping) imports this module.
+        from ..mesh import facet_sides, orient_facets
+        from ..physics.coupling import pressure_traction_form
+        from .acoustic import robust_mapping
+
+        facets = self.facets(boundary)
+        solid = np.zeros(self.mesh.nelements, dtype=bool)
+        solid[self.elements] = True
+        side0, side1 = facet_sides(self.mesh, facets, solid)
+        if np.any(side0 & side1):
+            raise ValueError(f"surface {boundary!r} has structure on both sides of some facets; "
+                             "a pressure acts on a surface of the structure")
+        fb = FacetBasis(self.mesh, ElementVector(ElementTetP2()),
+                        facets=orient_facets(self.mesh, facets, solid, boundary),
+                        mapping=robust_mapping(self.mesh))
+        load = pressure_traction_form.assemble(fb, pressure=np.full(fb.dx.shape,
+                                                                    complex(pressure)))
+        return self._pad(load)
+
     def point_load(self, point: np.ndarray, force: np.ndarray) -> np.ndarray:
         """Load vector of a point ``force`` (N) at ``point`` (m): ``P^T F`` with P the
         P2 interpolation at the point (work-equivalent)."""
