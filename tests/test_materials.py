@@ -126,3 +126,28 @@ def test_bad_rubber_poisson_and_name():
         rubber_from_shore(60, poisson_ratio=0.5)
     with pytest.raises(ValueError, match=r"name='' is not allowed"):
         SolidMaterial("", 1.0, 1.0, 0.3)
+
+
+# --- the registry of media ------------------------------------------------------------
+
+def test_media_registry_names_every_medium_once():
+    """One name per medium: in vacuo (no fluid) and the nominal fluids of DESIGN.md, the
+    very objects the rest of the package uses."""
+    from vibroacoustic.materials import MEDIA, medium
+
+    assert list(MEDIA) == ["vacuum", "water", "air"]
+    assert MEDIA["vacuum"] is None and MEDIA["water"] is WATER and MEDIA["air"] is AIR
+    for name, fluid in MEDIA.items():
+        assert medium(name) is fluid
+        assert fluid is None or fluid.name == name
+
+
+@pytest.mark.parametrize("name", ["oil", "Water", "", "custom", None, 1, ["water"]])
+def test_unknown_medium_names_the_value_and_the_choices(name):
+    import re
+
+    from vibroacoustic.materials import medium
+
+    with pytest.raises(ValueError, match=rf"^medium={re.escape(repr(name))} is not allowed: "
+                       r"must be one of \['air', 'vacuum', 'water'\]"):
+        medium(name)

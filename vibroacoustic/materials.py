@@ -37,6 +37,8 @@ __all__ = [
     "RUBBER",
     "WATER",
     "AIR",
+    "MEDIA",
+    "medium",
 ]
 
 #: Shore A hardness range in which the Kunz-Studer relation (Eq. 17) is stated to hold.
@@ -286,3 +288,27 @@ RUBBER = SolidMaterial("rubber", 1100.0, 1.0e7, 0.49)
 WATER = FluidMaterial("water", 1000.0, 1500.0)
 #: Air at about 20 degC.
 AIR = FluidMaterial("air", 1.21, 343.0)
+
+#: The media a model can be in, by name: the fluid, or ``None`` in vacuo (the structure
+#: without fluid loading, the paper's "in air").
+MEDIA: dict[str, FluidMaterial | None] = {"vacuum": None, "water": WATER, "air": AIR}
+
+
+def medium(name: str) -> FluidMaterial | None:
+    """The fluid of the medium called ``name`` in :data:`MEDIA` (``None`` for ``"vacuum"``).
+
+    Raises
+    ------
+    ValueError
+        If ``name`` is not one of the names of :data:`MEDIA`.
+
+    Examples
+    --------
+    >>> medium("water").sound_speed
+    1500.0
+    >>> medium("vacuum") is None
+    True
+    """
+    if not isinstance(name, str) or name not in MEDIA:
+        raise ValueError(f"medium={name!r} is not allowed: must be one of {sorted(MEDIA)}")
+    return MEDIA[name]
