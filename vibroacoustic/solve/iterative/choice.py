@@ -1,0 +1,172 @@
+r"""Direct or iterative: the memory model of a sparse LU and the choice it drives.
+
+:func:`choose_solver` estimates the peak memory of a sparse LU with the fill model
+:func:`estimate_factorization_bytes`, calibrated on MUMPS's measured peaks
+(``shared/SOLVERS.md``), and picks the direct solver when it fits in a share
+(:data:`DIRECT_MEMORY_FRACTION`) of the memory budget, by default the memory available
+now (:func:`vibroacoustic.solve.memory.available_memory_bytes`); else the iterative path,
+whose memory :func:`estimate_iterative_bytes` estimates.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+
+from ... import _validate as check
+from ..memory import available_memory_bytes
+
+__all__ = [
+    "DIRECT_MEMORY_FRACTION",
+    "FILL_CONSTANT",
+    "SolverChoice",
+    "choose_solver",
+    "estimate_factorization_bytes",
+    "estimate_iterative_bytes",
+]
+
+logger = logging.getLogger(__name__)
+
+#: ``c`` of the fill model of :func:`estimate_factorization_bytes`. Fitted to MUMPS's
+#: measured peaks (``shared/SOLVERS.md``): P2 Helmholtz, n = 148 877, nnz/n = 27.8,
+#: 3.4 GB gives c = 2.94; P2 elasticity, n ~ 105 000, nnz/n = 81.6, 4.3 GB gives c = 2.88.
+FILL_CONSTANT = 2.9
+
+#: The direct solver is chosen when its estimated memory is at most this share of the
+#: available memory (the rest covers MUMPS's workspace, the matrix and the process).
+DIRECT_MEMORY_FRACTION = 0.7
+
+
+def estimate_factorization_bytes(n: int, nnz: int, *, complex_entries: bool = True) -> int:
+    r"""Peak memory of a sparse LU of a 3-D finite-element matrix, bytes (fill model).
+
+    .. math:: \text{bytes} = c\; e\; n^{4/3} \Big(\frac{\text{nnz}}{n}\Big)^{2/3},
+
+    with ``e`` = 16 bytes per complex entry (8 real) and ``c`` = :data:`FILL_CONSTANT`.
+    Nested dissection of a 3-D mesh with ``N`` nodes gives ``O(N^{4/3})`` factor entries
+    (top separator ``N^{2/3}`` squared); with ``b`` unknowns per node (``n = b N``, and
+    ``nnz/n`` proportional to ``b`` for one element type) the factor has ``b^2
+    (n/b)^{4/3} = b^{2/3} n^{4/3}`` entries, hence the ``(nnz/n)^{2/3}``. Calibrated on
+    cube meshes (``shared/SOLVERS.md``, MUMPS with scotch): 149 k-DOF P2 Helmholtz
+    3.4 GB and 105 k-DOF P2 elasticity 4.3 GB are both matched within 2 %; the 50.6 k-DOF
+    systems are under-predicted (P2 0.79 against 0.9 GB, P1 0.51 against 0.8 GB: a fixed
+    process overhead of a few hundred MB that matters only for small systems). Checked
+    by ``benchmarks/bench_iterative.py``: the 149 k-DOF cube measured 3.5-3.6 GB (3.36
+    estimated), the glider structure 0.43 GB at 26 k and 4.4 GB at 177 k unknowns (0.65
+    and 8.9 estimated). Slender domains (a hull) have smaller separators,
+    so on them the model errs on the safe side.
+
+    Parameters
+    ----------
+    n : int
+        Unknowns (>= 1).
+    nnz : int
+        Stored entries of the matrix (>= n).
+    complex_entries : bool, optional
+    """
+    for name, value in (("n", n), ("nnz", nnz)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+            raise ValueError(f"{name}={value!r} is not allowed: must be an integer >= 1")
+    density = max(nnz / n, 1.0)
+    entry = 16 if complex_entries else 8
+    return int(FILL_CONSTANT * entry * n ** (4.0 / 3.0) * density ** (2.0 / 3.0))
+
+
+def estimate_iterative_bytes(n: int, nnz: int, *, restart: int = 200,
+                             flexible: bool = True) -> int:
+    """Memory of the iterative path, bytes: an AMG hierarchy of operator complexity
+    about 1.5 on the matrix (complex entries and 32-bit indices, plus the
+    prolongators) and ``(restart + 1) n`` complex Krylov vectors (twice for FGMRES)."""
+    for name, value in (("n", n), ("nnz", nnz), ("restart", restart)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+            raise ValueError(f"{name}={value!r} is not allowed: must be an integer >= 1")
+    hierarchy = int(2.0 * nnz * (16 + 4))
+    return int(hierarchy + (restart + 1) * n * 16 * (2 if flexible else 1))
+
+
+@dataclass(frozen=True)
+class SolverChoice:
+    """What :func:`choose_solver` decided, and why.
+
+    Attributes
+    ----------
+    kind : {"direct", "iterative"}
+    n, nnz : int
+    direct_bytes : int
+        Estimated peak memory of the factorisation (:func:`estimate_factorization_bytes`).
+    iterative_bytes : int
+        Estimated memory of the iterative path (:func:`estimate_iterative_bytes`).
+    memory_bytes : int
+        The memory budget the choice was made against.
+    reason : str
+    """
+
+    kind: str
+    n: int
+    nnz: int
+    direct_bytes: int
+    iterative_bytes: int
+    memory_bytes: int
+    reason: str
+
+
+def choose_solver(matrix: Any, *, memory_bytes: int | None = None,
+                  fraction: float = DIRECT_MEMORY_FRACTION) -> SolverChoice:
+    """Pick the direct (MUMPS) or the iterative path for ``matrix`` by memory.
+
+    Direct when :func:`estimate_factorization_bytes` is at most ``fraction`` of
+    ``memory_bytes`` (default: the memory available now), else iterative. The decision
+    and its reason are logged at INFO level.
+
+    Parameters
+    ----------
+    matrix : sparse matrix, (n, n)
+    memory_bytes : int, optional
+        Budget, bytes (> 0); default
+        :func:`~vibroacoustic.solve.memory.available_memory_bytes`.
+    fraction : float, optional
+        Share of the budget a factorisation may take, in (0, 1].
+
+    Returns
+    -------
+    SolverChoice
+    """
+    if not sp.issparse(matrix) and not isinstance(matrix, np.ndarray):
+        raise ValueError(f"matrix of type {type(matrix).__name__} is not allowed: must be a "
+                         "SciPy sparse matrix or a NumPy array")
+    shape = matrix.shape
+    if len(shape) != 2 or shape[0] != shape[1] or shape[0] == 0:
+        raise ValueError(f"matrix.shape={shape} is not allowed: must be square and non-empty")
+    n = int(shape[0])
+    nnz = int(matrix.nnz) if sp.issparse(matrix) else int(np.count_nonzero(matrix))
+    nnz = max(nnz, 1)
+    if memory_bytes is None:
+        budget = available_memory_bytes()
+    else:
+        if isinstance(memory_bytes, bool) or not isinstance(memory_bytes, (int, np.integer)) \
+                or memory_bytes <= 0:
+            raise ValueError(f"memory_bytes={memory_bytes!r} is not allowed: must be an "
+                             "integer > 0 (bytes)")
+        budget = int(memory_bytes)
+    fraction = check.in_interval("fraction", fraction, 0.0, 1.0, closed_low=False)
+    is_complex = np.dtype(matrix.dtype).kind == "c"
+    direct = estimate_factorization_bytes(n, nnz, complex_entries=is_complex)
+    iterative = estimate_iterative_bytes(n, nnz)
+    gb = 1e9
+    if direct <= fraction * budget:
+        kind = "direct"
+        reason = (f"direct: estimated factorisation memory {direct / gb:.3g} GB fits in "
+                  f"{fraction:g} x {budget / gb:.3g} GB available (n={n}, nnz={nnz})")
+    else:
+        kind = "iterative"
+        reason = (f"iterative: estimated factorisation memory {direct / gb:.3g} GB exceeds "
+                  f"{fraction:g} x {budget / gb:.3g} GB available (n={n}, nnz={nnz}); the "
+                  f"iterative path needs about {iterative / gb:.3g} GB")
+        if iterative > budget:
+            reason += " (more than the budget as well)"
+    logger.info("solver choice: %s", reason)
+    return SolverChoice(kind, n, nnz, direct, iterative, budget, reason)

@@ -1,0 +1,94 @@
+"""How much memory this process may still allocate: the one probe the solvers size against.
+
+:func:`available_memory_bytes` is the budget :func:`vibroacoustic.solve.iterative.choose_solver`
+compares the estimated factorisation memory with, and the budget a sweep sizes its
+factorisations against.
+
+What it counts
+--------------
+The memory the operating system can hand out now without swapping: free pages plus the
+page cache and reclaimable kernel memory it can drop. It is read from, in this order,
+
+1. ``psutil.virtual_memory().available`` where psutil is installed;
+2. ``MemAvailable`` of ``/proc/meminfo`` (Linux; the kernel's own estimate, the number
+   psutil reports on Linux);
+3. ``os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")``: free pages only, a
+   lower bound (the page cache is not counted).
+
+It counts the whole machine: a memory limit of a container (cgroup) or of ``ulimit`` is not
+taken into account.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+
+__all__ = ["available_memory_bytes"]
+
+logger = logging.getLogger(__name__)
+
+#: The Linux file with the kernel's estimate of the available memory (line ``MemAvailable``).
+_MEMINFO_PATH = "/proc/meminfo"
+
+
+def _from_psutil() -> int | None:
+    try:
+        import psutil
+    except ImportError:
+        return None
+    return int(psutil.virtual_memory().available)
+
+
+def _from_meminfo(path: str) -> int | None:
+    """``MemAvailable`` of a ``/proc/meminfo`` file in bytes, or None if it has none."""
+    try:
+        with open(path, encoding="ascii") as f:
+            for line in f:
+                key, _, rest = line.partition(":")
+                if key == "MemAvailable":
+                    value, *unit = rest.split()
+                    scale = 1024 if unit == ["kB"] else 1
+                    return int(value) * scale
+    except (OSError, ValueError, UnicodeDecodeError):
+        return None
+    return None
+
+
+def _from_sysconf() -> int | None:
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (AttributeError, ValueError, OSError):  # no sysconf (Windows) or no such name
+        return None
+
+
+def available_memory_bytes() -> int:
+    """Memory available to this process now, bytes.
+
+    psutil's ``virtual_memory().available`` where psutil is installed, else the kernel's
+    ``MemAvailable`` (Linux), else the free pages from ``sysconf`` (a lower bound); see the
+    module docstring for what each counts.
+
+    Returns
+    -------
+    int
+        Bytes, > 0.
+
+    Raises
+    ------
+    RuntimeError
+        If none of the three sources gives a positive number (e.g. Windows without
+        psutil); the message says which were tried.
+    """
+    for source, probe in (("psutil", _from_psutil),
+                          (_MEMINFO_PATH, lambda: _from_meminfo(_MEMINFO_PATH)),
+                          ("sysconf", _from_sysconf)):
+        value = probe()
+        if value is not None and value > 0:
+            logger.debug("available memory %d bytes (from %s)", value, source)
+            return value
+    raise RuntimeError("the available memory could not be determined: psutil is not "
+                       f"installed, {_MEMINFO_PATH} has no MemAvailable line and "
+                       "os.sysconf('SC_AVPHYS_PAGES') is not available; install psutil or "
+                       "pass the memory budget explicitly (e.g. choose_solver(..., "
+                       "memory_bytes=...))")
