@@ -139,3 +139,21 @@ def test_bad_parameters_and_frequencies():
         PAPER_CASE.single_stage().force_transmission([10.0, 0.0])
     with pytest.raises(ValueError, match=r"stiffness=nan is not allowed"):
         Spring(float("nan"))
+
+
+def test_free_glider_chain_of_equal_masses():
+    """The free chain m - k - m - k - m: a rigid mode and omega^2 = k/m and 3k/m (exact
+    eigenvalues of [[1,-1,0],[-1,2,-1],[0,-1,1]]); at omega^2 = 2k/m a unit force on A
+    gives x = (-1, -1, 1) / (2k) (solved by hand). 1e-12: round-off of a 3x3 eigenproblem
+    and solve."""
+    from vibroacoustic.lumped import FreeGliderChain
+
+    m, k = 20.0, 1e6
+    chain = FreeGliderChain("two_stage", (m, m, m), k, k)
+    expected = np.sqrt([k / m, 3 * k / m]) / (2 * np.pi)
+    np.testing.assert_allclose(chain.natural_frequencies(), expected, rtol=1e-12)
+    f = np.sqrt(2 * k / m) / (2 * np.pi)
+    x = chain.displacement([f])[0]
+    np.testing.assert_allclose(x, np.array([-1.0, -1.0, 1.0]) / (2 * k), rtol=1e-12)
+    with pytest.raises(ValueError, match="masses"):
+        FreeGliderChain("x", (m, m), k, k)

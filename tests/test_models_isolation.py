@@ -98,3 +98,17 @@ def test_lumped_masses_split_the_rings(two_stage):
     assert m_a == pytest.approx(two_stage[names.POWER_MODULE].mass
                                 + 0.5 * two_stage[names.RING1].mass, rel=1e-15)
     assert 10 < m_a < 30 and 10 < m_b < 50 and 10 < m_c < 30
+
+
+def test_lumped_glider_takes_its_configurations_and_masses_from_here(two_stage):
+    """One free chain per registered configuration; its masses are lumped_masses of these
+    part properties, and a ring that is rubber in a configuration is far softer there
+    (two ring solves on the coarse ring meshes, a few seconds)."""
+    from vibroacoustic.lumped import lumped_glider
+
+    model = lumped_glider(G)
+    assert list(model.chains) == list(ISOLATION_CONFIGURATIONS)
+    assert model.chains["two_stage"].masses == lumped_masses(two_stage)
+    none, two = model.chains[REFERENCE_CONFIGURATION], model.chains["two_stage"]
+    assert two.k1 < 1e-3 * none.k1 and two.k2 < 1e-3 * none.k2
+    assert model.chains["single_stage"].k2 == none.k2

@@ -173,13 +173,14 @@ class LumpedGlider:
 
 
 def _ring_materials() -> dict[str, SolidMaterial]:
-    """Every material a ring takes in some isolation configuration, by name."""
+    """Every material a ring takes in some isolation configuration, by name, the softest
+    (the rubber) first."""
     out: dict[str, SolidMaterial] = {}
     for configuration in ISOLATION_CONFIGURATIONS:
         for volume, material in material_map(configuration).items():
             if volume in names.ISOLATOR_VOLUMES:
                 out.setdefault(material.name, material)
-    return out
+    return dict(sorted(out.items(), key=lambda item: item[1].youngs_modulus))
 
 
 def _ring_stiffness(glider: GliderGeometry) -> tuple[dict[str, dict[str, float]], dict]:
@@ -196,7 +197,7 @@ def _ring_stiffness(glider: GliderGeometry) -> tuple[dict[str, dict[str, float]]
     for volume, ring in ((names.RING1, glider.ring1), (names.RING2, glider.ring2)):
         size = RING_MESH_FRACTION * min(ring.thickness, ring.width)
         mesh = load_mesh(cached_ring_mesh(ring, mesh_size=size))
-        # the model's material is only a default: each call below names one
+        # assembled with the rubber, as the ring study is; each call below names its material
         model = RingStiffnessModel(mesh, next(iter(materials.values())))
         out[volume] = {}
         for name, mat in materials.items():

@@ -1,0 +1,313 @@
+"""Build the model of a case: load and check the mesh, assemble the structure, the fluid
+or both coupled (Eq. 21) once, the load of the registry, the fixed DOFs, the unknowns
+solved for, and the outputs evaluated at each frequency.
+
+:func:`build_model` returns a :class:`CaseModel`: an operator affine in frequency and a
+load on the active unknowns, and :class:`CaseOutputs`, the function ``outputs(x, omega)``
+that turns a solution into one row of ``results.csv``.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .checks import (
+    check_enclosure,
+    check_groups,
+    check_touch,
+    element_mask,
+    group_references,
+    normal_from,
+    pml_geometry,
+    wrap,
+)
+from .loads import LoadTerms, ModelParts, load_type
+from .schema import Case, CaseError
+
+__all__ = ["CaseModel", "CaseOutputs", "build_model"]
+
+logger = logging.getLogger(__name__)
+
+
+class CaseOutputs:
+    """``outputs(x, omega) -> {column: value}``: one row of ``results.csv`` from the
+    solution ``x`` on the active unknowns at ``omega`` (rad/s).
+
+    With a fluid: ``sound_power_w`` (the wet-surface power plus each load's power term),
+    ``lw_db``, ``control_surface_power_w`` and ``<point>_pressure_pa`` /
+    ``<point>_spl_db``; then ``<surface>_accel_ms2`` / ``<surface>_accel_db`` for each
+    response surface. :attr:`names` lists the columns in that order.
+    """
+
+    def __init__(self, case: Case, mesh: Any, parts: ModelParts, active: np.ndarray,
+                 pressure_reference_pa: float) -> None:
+        from ..post import SurfaceAcceleration
+
+        self.case = case
+        self.parts = parts
+        self.active = active
+        self.pressure_reference_pa = pressure_reference_pa
+        self.powered = [(ld, load_type(ld)) for ld in case.loads
+                        if load_type(ld).power is not None]
+        spec = case.outputs
+        self.points = (np.array([spec.points[k] for k in spec.points]).T if spec.points
+                       else None)
+        self.responses = {s: SurfaceAcceleration(mesh, parts.structure.facets(s))
+                          for s in spec.responses}
+        names: list[str] = []
+        if parts.acoustic is not None:
+            names += ["sound_power_w", "lw_db"]
+            if spec.control_surface is not None:
+                names.append("control_surface_power_w")
+            if self.points is not None:
+                for label in spec.points:
+                    names += [f"{label}_pressure_pa", f"{label}_spl_db"]
+        for surface in self.responses:
+            names += [f"{surface}_accel_ms2", f"{surface}_accel_db"]
+        #: The columns, in the order of the CSV.
+        self.names: tuple[str, ...] = tuple(names)
+
+    def __call__(self, x_active: np.ndarray, omega: float) -> dict[str, float]:
+        from ..conventions import acceleration_level_db, sound_power_level_db
+        from ..post import (
+            closed_surface_power,
+            pressure_at,
+            sound_pressure_level_db,
+            wet_surface_power,
+        )
+
+        parts, spec = self.parts, self.case.outputs
+        x = np.zeros(parts.n_dofs, dtype=complex)
+        x[self.active] = x_active
+        row: dict[str, float] = {}
+        if parts.acoustic is not None:
+            p = x[parts.fluid_offset:]
+            power = wet_surface_power(parts.coupled, x, omega) if parts.coupled is not None \
+                else 0.0
+            for ld, entry in self.powered:
+                power += entry.power(parts, ld, p, omega)
+            row["sound_power_w"] = power
+            row["lw_db"] = (float(sound_power_level_db(power)) if power > 0 else math.nan)
+            if spec.control_surface is not None:
+                row["control_surface_power_w"] = closed_surface_power(
+                    parts.acoustic, p, spec.control_surface, omega)
+            if self.points is not None:
+                values = pressure_at(parts.acoustic, p, self.points)
+                for label, value in zip(spec.points, values):
+                    row[f"{label}_pressure_pa"] = float(abs(value))
+                    row[f"{label}_spl_db"] = float(sound_pressure_level_db(
+                        value, self.pressure_reference_pa))
+        for surface, response in self.responses.items():
+            accel = response(x[:parts.structure.n_dofs], omega)[1]
+            row[f"{surface}_accel_ms2"] = accel
+            row[f"{surface}_accel_db"] = float(acceleration_level_db(accel))
+        return row
+
+
+@dataclass(frozen=True)
+class CaseModel:
+    """A case assembled once: ``operator(omega) x = load(omega)`` on the active unknowns.
+
+    Attributes
+    ----------
+    case : Case
+    mesh : skfem mesh
+    parts : ModelParts
+        The structural / acoustic / coupled models and the numbering.
+    operator : AffineOperator
+        ``A(omega)`` on the active unknowns (the fixed DOFs and the DOFs no element
+        touches removed).
+    load : AffineLoad
+        ``b(omega)`` on the active unknowns.
+    outputs : CaseOutputs
+    full_operator : AffineOperator
+        ``A(omega)`` on the whole numbering (its term labels go to the metadata).
+    fixed, active : ndarray
+        Fixed DOFs and the unknowns solved for, in the model's numbering.
+    pml_profile : PMLProfile or None
+    resolution : float or None
+        P2 elements per wavelength at the highest frequency (with a fluid).
+    mesh_time_s, assembly_time_s : float
+    """
+
+    case: Case
+    mesh: Any
+    parts: ModelParts
+    operator: Any
+    load: Any
+    outputs: CaseOutputs
+    full_operator: Any
+    fixed: np.ndarray
+    active: np.ndarray
+    pml_profile: Any
+    resolution: float | None
+    mesh_time_s: float
+    assembly_time_s: float
+
+    @property
+    def kind(self) -> str:
+        """``"coupled"``, ``"in_vacuo"`` or ``"fluid"``."""
+        return ("coupled" if self.parts.coupled is not None else
+                "in_vacuo" if self.parts.structure is not None else "fluid")
+
+
+def _load_mesh(case: Case):
+    from ..mesh.loader import MeshTagError, load_mesh
+
+    if not case.mesh_file.is_file():
+        raise CaseError(f"mesh.file: {str(case.mesh_file)!r} does not exist")
+    try:
+        mesh = load_mesh(case.mesh_file, normal_from=normal_from(case))
+    except MeshTagError as err:
+        key = "outputs.control_surface" if case.outputs.control_surface and \
+            repr(case.outputs.control_surface) in str(err) else "mesh.file"
+        raise wrap(key, err) from None
+    groups = {**{k: 3 for k in mesh.subdomains}, **{k: 2 for k in mesh.boundaries}}
+    check_groups(case, {k: d for k, d in groups.items() if not k.startswith("gmsh:")})
+    return mesh
+
+
+def _check_mesh(case: Case, mesh) -> tuple[np.ndarray, np.ndarray, tuple[float, float] | None]:
+    """The checks on the loaded mesh; returns the structure and fluid element masks and
+    the PML's (inner radius, thickness)."""
+    named = {name for _, name, dim in group_references(case) if dim == 3}
+    unused = sorted(n for n in mesh.subdomains if n not in named and not n.startswith("gmsh:"))
+    if unused:
+        logger.warning("%s: mesh volume group(s) %s are not in the case and are left out of the "
+                       "model (void)", case.name, unused)
+    solid = element_mask(mesh, [m.volume for m in case.materials])
+    fluid = (element_mask(mesh, case.fluid.volumes) if case.fluid is not None
+             else np.zeros(mesh.nelements, dtype=bool))
+    pml = (element_mask(mesh, case.pml.volumes) if case.pml is not None
+           else np.zeros(mesh.nelements, dtype=bool))
+    for ld in case.loads:
+        entry = load_type(ld)
+        check_touch(mesh, ld.surface, f"loads.{ld.surface}",
+                    solid if entry.acts_on == "structure" else fluid, entry.touches)
+    for i, s in enumerate(case.fixed):
+        check_touch(mesh, s, f"constraints.fixed[{i}]", solid, "structural")
+    for i, s in enumerate(case.outputs.responses):
+        check_touch(mesh, s, f"outputs.responses[{i}]", solid, "structural")
+    if case.materials and case.fluid is not None:
+        check_enclosure(mesh, solid, fluid | pml, case)
+    geometry = pml_geometry(mesh, case, solid, fluid) if case.pml is not None else None
+    return solid, fluid, geometry
+
+
+def _assemble(case: Case, mesh, pml_geometry: tuple[float, float] | None):
+    """The structural, acoustic and coupled models; returns ``(parts, operator, PML
+    profile)``."""
+    from ..physics.acoustics import PMLProfile
+    from ..system import AcousticModel, CoupledModel, StructuralModel
+
+    structure = acoustic = coupled = None
+    pml_profile = None
+    if case.materials:
+        try:
+            structure = StructuralModel(mesh, {m.volume: m.material for m in case.materials},
+                                        mixed=[m.volume for m in case.materials if m.mixed])
+        except ValueError as err:
+            raise wrap("materials", err) from None
+    if case.fluid is not None:
+        fluid = case.medium.fluid
+        kwargs: dict[str, Any] = {"centre": case.fluid.centre}
+        if case.pml is not None:
+            inner, thickness = pml_geometry
+            try:
+                pml_profile = PMLProfile(inner, thickness, fluid.sound_speed,
+                                         absorption=case.pml.absorption, power=case.pml.power,
+                                         sublayers=case.pml.sublayers,
+                                         frequency_shift=case.pml.frequency_shift)
+            except ValueError as err:
+                raise wrap("pml", err) from None
+            kwargs.update(pml_subdomains=list(case.pml.volumes), pml=pml_profile,
+                          pml_outer=case.pml.outer_surface)
+        if case.absorbing_boundary is not None:
+            kwargs.update(absorbing_boundary=case.absorbing_boundary.surface,
+                          abc_order=case.absorbing_boundary.order,
+                          abc_radius=case.absorbing_boundary.radius)
+        try:
+            acoustic = AcousticModel(mesh, fluid, list(case.fluid.volumes), **kwargs)
+        except ValueError as err:
+            section = ("pml" if "PML" in str(err) or "pml" in str(err)
+                       else "absorbing_boundary" if case.absorbing_boundary is not None
+                       and repr(case.absorbing_boundary.surface) in str(err) else "fluid")
+            raise wrap(section, err) from None
+    if structure is not None and acoustic is not None:
+        try:
+            coupled = CoupledModel(structure, acoustic, case.fluid.wet_surface)
+        except ValueError as err:
+            raise wrap("fluid.wet_surface", err) from None
+        operator, n, offset = coupled.operator(), coupled.n_dofs, coupled.n_u
+    elif structure is not None:
+        operator, n, offset = structure.operator(), structure.n_dofs, 0
+    else:
+        operator, n, offset = acoustic.operator(), acoustic.n_dofs, 0
+    return ModelParts(structure, acoustic, coupled, n, offset), operator, pml_profile
+
+
+def _load_terms(case: Case, parts: ModelParts) -> LoadTerms:
+    """The right-hand side terms of every load, in the model's numbering."""
+    terms: LoadTerms = []
+    for ld in case.loads:
+        try:
+            terms += load_type(ld).terms(parts, ld)
+        except CaseError:
+            raise
+        except ValueError as err:
+            raise wrap(f"loads.{ld.surface}", err) from None
+    return terms
+
+
+def _dofs(parts: ModelParts) -> np.ndarray:
+    if parts.coupled is not None:
+        return parts.coupled.dofs
+    return parts.structure.dofs if parts.structure is not None else parts.acoustic.dofs
+
+
+def build_model(case: Case, start: float | None = None) -> CaseModel:
+    """Load the case's mesh, check the case against it and assemble everything once.
+
+    ``start`` (a :func:`time.perf_counter` value) is when the work on the case began; the
+    mesh time is counted from it (default: now).
+
+    Raises
+    ------
+    CaseError
+        For a case that does not fit its mesh, before anything is assembled.
+    """
+    from ..post import AIR_PRESSURE_REFERENCE, WATER_PRESSURE_REFERENCE
+    from ..system import AffineLoad
+
+    start = time.perf_counter() if start is None else start
+    mesh = _load_mesh(case)
+    mesh_time = time.perf_counter() - start
+    _, _, geometry = _check_mesh(case, mesh)
+
+    assembly_start = time.perf_counter()
+    parts, operator, pml_profile = _assemble(case, mesh, geometry)
+    terms = _load_terms(case, parts)
+    fixed = (np.unique(np.concatenate([parts.structure.boundary_dofs(s) for s in case.fixed]))
+             if case.fixed else np.zeros(0, dtype=np.int64))
+    active = np.setdiff1d(_dofs(parts), fixed)
+    reduced = operator.submatrix(active, active)
+    load = AffineLoad([(coefficient, vector[active]) for coefficient, vector in terms])
+    if case.outputs.pressure_reference_pa is not None:
+        p_ref = case.outputs.pressure_reference_pa
+    else:
+        p_ref = AIR_PRESSURE_REFERENCE if case.medium.kind == "air" else WATER_PRESSURE_REFERENCE
+    outputs = CaseOutputs(case, mesh, parts, active, p_ref)
+    assembly_time = time.perf_counter() - assembly_start
+
+    resolution = None
+    if parts.acoustic is not None:
+        resolution = parts.acoustic.check_resolution(case.frequencies_hz,
+                                                     case.solver.min_elements_per_wavelength)
+    return CaseModel(case, mesh, parts, reduced, load, outputs, operator, fixed, active,
+                     pml_profile, resolution, mesh_time, assembly_time)

@@ -1,0 +1,314 @@
+"""TOML to :class:`Case`: the schema checked strictly, key by key.
+
+:func:`parse_case` checks a parsed TOML table against the schema (``docs/case_files.md``);
+:func:`load_case` reads the file and also checks the group names against the mesh. Each
+problem raises :class:`CaseError` naming its key path.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import _validate as check
+from ..materials import FluidMaterial, SolidMaterial, medium, rubber_from_shore
+from . import read
+from .checks import check_groups, mesh_groups
+from .loads import parse_load
+from .schema import (
+    MEDIUM_PRESETS,
+    SOLID_PRESETS,
+    AbsorbingBoundarySpec,
+    Case,
+    CaseError,
+    FluidSpec,
+    MediumSpec,
+    OutputSpec,
+    PMLSpec,
+    SolidSpec,
+    SolverSpec,
+)
+
+__all__ = ["parse_case", "load_case"]
+
+
+def _frequencies(table: dict[str, Any]) -> tuple[float, ...]:
+    path = "frequencies"
+    if "values_hz" in table:
+        read.check_keys(table, path, ["values_hz"])
+        values = table["values_hz"]
+        if not isinstance(values, list) or not values:
+            raise CaseError(f"frequencies.values_hz={values!r} is not allowed: must be a "
+                            "non-empty list of numbers > 0")
+        out: list[float] = []
+        for i, v in enumerate(values):
+            try:
+                out.append(check.positive(f"frequencies.values_hz[{i}]", v))
+            except ValueError as err:
+                raise CaseError(str(err)) from None
+        return tuple(out)
+    read.check_keys(table, path, ["start_hz", "stop_hz", "count", "spacing", "values_hz"])
+    if "start_hz" not in table:
+        raise CaseError("frequencies: give values_hz = [...] or start_hz, stop_hz and count")
+    start = read.number(table, "start_hz", path)
+    stop = read.number(table, "stop_hz", path)
+    count = read.integer(table, "count", path)
+    spacing = read.string(table, "spacing", path, ("linear", "log"), default="linear")
+    if stop < start or (stop == start and count > 1):
+        raise CaseError(f"frequencies.stop_hz={stop!r} is not allowed: must exceed "
+                        f"frequencies.start_hz={start!r}")
+    grid = (np.geomspace(start, stop, count) if spacing == "log"
+            else np.linspace(start, stop, count))
+    return tuple(float(f) for f in grid)
+
+
+def _solid(volume: str, table: Any) -> SolidSpec:
+    path = f"materials.{volume}"
+    if not isinstance(table, dict):
+        raise CaseError(f"{path}={table!r} is not allowed: must be a table [{path}]")
+    read.check_keys(table, path, ["preset", "shore_a", "density", "youngs_modulus",
+                                  "poisson_ratio", "loss_factor", "mixed", "name"])
+    mixed = table.get("mixed", False)
+    if not isinstance(mixed, bool):
+        raise CaseError(f"{path}.mixed={mixed!r} is not allowed: must be true or false")
+    name = read.string(table, "name", path, default=volume)
+    loss = read.number(table, "loss_factor", path, "non_negative", default=None)
+    if "preset" in table and "shore_a" in table:
+        raise CaseError(f"{path}: give preset or shore_a, not both")
+    if "preset" in table:
+        base = SOLID_PRESETS[read.string(table, "preset", path, sorted(SOLID_PRESETS))]
+        material = SolidMaterial(
+            name if "name" in table else base.name,
+            read.number(table, "density", path, default=base.density),
+            read.number(table, "youngs_modulus", path, default=base.youngs_modulus),
+            read.number(table, "poisson_ratio", path, "poisson", default=base.poisson_ratio),
+            base.loss_factor if loss is None else loss)
+    elif "shore_a" in table:
+        if "youngs_modulus" in table:
+            raise CaseError(f"{path}.youngs_modulus: not allowed with shore_a (Eq. 17 gives E)")
+        hardness = read.number(table, "shore_a", path)
+        try:
+            rubber = rubber_from_shore(
+                hardness, poisson_ratio=read.number(table, "poisson_ratio", path, "poisson",
+                                                    default=0.49),
+                density=read.number(table, "density", path, default=1100.0),
+                loss_factor=0.0 if loss is None else loss)
+        except ValueError as err:
+            raise CaseError(f"{path}.shore_a: {err}") from None
+        lin = rubber.linearised()
+        material = SolidMaterial(name if "name" in table else lin.name, lin.density,
+                                 lin.youngs_modulus, lin.poisson_ratio, lin.loss_factor)
+    else:
+        missing = [k for k in ("density", "youngs_modulus", "poisson_ratio") if k not in table]
+        if missing:
+            raise CaseError(f"{path}: give preset = {sorted(SOLID_PRESETS)}, shore_a, or all of "
+                            f"density, youngs_modulus, poisson_ratio (missing {missing})")
+        material = SolidMaterial(name, read.number(table, "density", path),
+                                 read.number(table, "youngs_modulus", path),
+                                 read.number(table, "poisson_ratio", path, "poisson"),
+                                 0.0 if loss is None else loss)
+    return SolidSpec(volume, material, mixed)
+
+
+def _medium(table: dict[str, Any]) -> MediumSpec:
+    path = "medium"
+    kind = read.string(table, "kind", path, sorted(MEDIUM_PRESETS))
+    if kind == "vacuum":
+        read.check_keys(table, path, ["kind"])
+        return MediumSpec(kind, None)
+    read.check_keys(table, path, ["kind", "density", "sound_speed", "name"])
+    base = None if kind == "custom" else medium(kind)
+    if base is None:
+        missing = [k for k in ("density", "sound_speed") if k not in table]
+        if missing:
+            raise CaseError(f"medium: kind = 'custom' needs density and sound_speed "
+                            f"(missing {missing})")
+    default_name = "fluid" if base is None else base.name
+    fluid = FluidMaterial(
+        read.string(table, "name", path, default=default_name),
+        read.number(table, "density", path, default=None if base is None else base.density),
+        read.number(table, "sound_speed", path,
+                    default=None if base is None else base.sound_speed))
+    return MediumSpec(kind, fluid)
+
+
+def _fluid_sections(data: Mapping[str, Any], medium_spec: MediumSpec, has_structure: bool
+                    ) -> tuple[FluidSpec | None, PMLSpec | None, AbsorbingBoundarySpec | None]:
+    """``[fluid]``, ``[pml]`` and ``[absorbing_boundary]``."""
+    fluid = pml = abc = None
+    fluid_table = read.section(data, "fluid", "")
+    for name in ("fluid", "pml", "absorbing_boundary"):
+        if medium_spec.fluid is None and name in data:
+            raise CaseError(f"{name}: not allowed with medium.kind = 'vacuum' (in vacuo there "
+                            "is no fluid); remove it or choose a fluid medium")
+    if medium_spec.fluid is None:
+        return fluid, pml, abc
+    if fluid_table is None:
+        raise CaseError(f"fluid: required section [fluid] is missing (medium.kind = "
+                        f"{medium_spec.kind!r} needs the fluid volume groups)")
+    read.check_keys(fluid_table, "fluid", ["volumes", "wet_surface", "centre"])
+    wet = read.string(fluid_table, "wet_surface", "fluid", default=None)
+    if has_structure and wet is None:
+        raise CaseError("fluid.wet_surface: required key is missing (a structure in a fluid "
+                        "needs the surface group between them, normals from structure "
+                        "into fluid)")
+    if wet is not None and not has_structure:
+        raise CaseError(f"fluid.wet_surface={wet!r} is not allowed without [materials]: "
+                        "there is no structure to couple (use loads.<surface>."
+                        "normal_velocity_ms for a prescribed wall motion)")
+    fluid = FluidSpec(read.group_names(fluid_table, "volumes", "fluid"), wet,
+                      read.vector(fluid_table, "centre", "fluid", default=(0.0, 0.0, 0.0)))
+    pml_table = read.section(data, "pml", "")
+    if pml_table is not None:
+        p = "pml"
+        read.check_keys(pml_table, p, ["volumes", "inner_radius", "thickness", "outer_surface",
+                                       "absorption", "power", "sublayers", "frequency_shift"])
+        pml = PMLSpec(
+            read.group_names(pml_table, "volumes", p),
+            read.number(pml_table, "inner_radius", p, default=None),
+            read.number(pml_table, "thickness", p, default=None),
+            read.string(pml_table, "outer_surface", p, default=None),
+            read.number(pml_table, "absorption", p, default=4.0),
+            read.number(pml_table, "power", p, "non_negative", default=2.0),
+            read.integer(pml_table, "sublayers", p, default=4),
+            read.number(pml_table, "frequency_shift", p, "non_negative", default=None))
+    abc_table = read.section(data, "absorbing_boundary", "")
+    if abc_table is not None:
+        p = "absorbing_boundary"
+        read.check_keys(abc_table, p, ["surface", "order", "radius"])
+        abc = AbsorbingBoundarySpec(read.string(abc_table, "surface", p),
+                                    read.integer(abc_table, "order", p, (1, 2), default=2),
+                                    read.number(abc_table, "radius", p, default=None))
+    return fluid, pml, abc
+
+
+def _outputs(data: Mapping[str, Any], has_structure: bool, fluid: FluidSpec | None
+             ) -> OutputSpec:
+    out_table = read.section(data, "outputs", "") or {}
+    read.check_keys(out_table, "outputs", ["responses", "points", "control_surface",
+                                           "control_inside", "pressure_reference_pa"])
+    responses = read.group_names(out_table, "responses", "outputs", default=())
+    if responses and not has_structure:
+        raise CaseError("outputs.responses: response surfaces need a structure ([materials])")
+    points_table = read.section(out_table, "points", "outputs") or {}
+    points = {label: read.vector(points_table, label, "outputs.points")
+              for label in points_table}
+    control = read.string(out_table, "control_surface", "outputs", default=None)
+    inside = read.group_names(out_table, "control_inside", "outputs", default=())
+    if (points or control) and fluid is None:
+        raise CaseError("outputs: points and control_surface need a fluid")
+    if control is not None and not inside:
+        raise CaseError("outputs.control_inside: required with outputs.control_surface (the "
+                        "volume groups inside it, so its normals point away from the sources)")
+    for label in points:
+        if any(c in label for c in ',"\n'):
+            raise CaseError(f"outputs.points.{label}: a label without , \" or newline")
+    return OutputSpec(responses, points, control, inside,
+                      read.number(out_table, "pressure_reference_pa", "outputs", default=None))
+
+
+def parse_case(data: Mapping[str, Any], *, base_dir: str | Path = ".",
+               source: Path | None = None) -> Case:
+    """Check a case already parsed from TOML (a dict) against the schema.
+
+    Paths in it are relative to ``base_dir``. Group names are not checked against the mesh
+    here (:func:`load_case` does that).
+
+    Raises
+    ------
+    CaseError
+        Naming the key path of the first problem.
+    """
+    read.check_keys(data, "", ["case", "mesh", "frequencies", "medium", "materials", "fluid",
+                               "pml", "absorbing_boundary", "loads", "constraints", "outputs",
+                               "solver"])
+    head = read.section(data, "case", "") or {}
+    read.check_keys(head, "case", ["name", "description"])
+    default_name = source.stem if source is not None else "case"
+    name = read.string(head, "name", "case", default=default_name)
+    if any(c in name for c in '/\\,"\n'):
+        raise CaseError(f"case.name={name!r} is not allowed: no / \\ , \" or newline")
+    description = head.get("description", "")
+    if not isinstance(description, str):
+        raise CaseError(f"case.description={description!r} is not allowed: must be a string")
+
+    mesh = read.section(data, "mesh", "", required=True)
+    read.check_keys(mesh, "mesh", ["file"])
+    mesh_file = Path(base_dir) / read.string(mesh, "file", "mesh")
+
+    freqs = _frequencies(read.section(data, "frequencies", "", required=True))
+    medium_spec = _medium(read.section(data, "medium", "", required=True))
+
+    materials = tuple(_solid(vol, tab) for vol, tab in
+                      (read.section(data, "materials", "") or {}).items())
+    has_structure = bool(materials)
+    fluid, pml, abc = _fluid_sections(data, medium_spec, has_structure)
+
+    loads = [parse_load(surface, tab, has_structure, fluid)
+             for surface, tab in (read.section(data, "loads", "") or {}).items()]
+    if not loads:
+        raise CaseError("loads: at least one load is required, e.g. [loads.drive] "
+                        "force_n = [0.0, 0.0, 1.0]")
+
+    constraints = read.section(data, "constraints", "") or {}
+    read.check_keys(constraints, "constraints", ["fixed"])
+    fixed = read.group_names(constraints, "fixed", "constraints", default=())
+    if fixed and not has_structure:
+        raise CaseError("constraints.fixed: fixed surfaces need a structure ([materials])")
+
+    outputs = _outputs(data, has_structure, fluid)
+
+    solver_table = read.section(data, "solver", "") or {}
+    read.check_keys(solver_table, "solver", ["backend", "min_elements_per_wavelength"])
+    solver = SolverSpec(read.string(solver_table, "backend", "solver",
+                                    ("auto", "mumps", "superlu"), default="auto"),
+                        read.number(solver_table, "min_elements_per_wavelength", "solver",
+                                    default=3.0))
+
+    if not materials and fluid is None:
+        raise CaseError("materials: a case needs a structure ([materials.<volume>]) or a fluid")
+    _check_roles(materials, fluid, pml)
+    return Case(name, mesh_file, freqs, medium_spec, materials, fluid, pml, abc, tuple(loads),
+                fixed, outputs, solver, description, source, dict(data))
+
+
+def _check_roles(materials: Sequence[SolidSpec], fluid: FluidSpec | None,
+                 pml: PMLSpec | None) -> None:
+    owner: dict[str, str] = {}
+    entries = [(m.volume, f"materials.{m.volume}") for m in materials]
+    if fluid is not None:
+        entries += [(v, "fluid.volumes") for v in fluid.volumes]
+    if pml is not None:
+        entries += [(v, "pml.volumes") for v in pml.volumes]
+    for volume, key in entries:
+        if volume in owner:
+            raise CaseError(f"{key}: volume group {volume!r} is also in {owner[volume]}; each "
+                            "volume has one role")
+        owner[volume] = key
+
+
+def load_case(path: str | Path, *, check_mesh: bool = True) -> Case:
+    """Read a TOML case file and check it: schema, numbers and (``check_mesh``) the group
+    names against the mesh file.
+
+    Raises
+    ------
+    CaseError
+        Naming the key path (``materials.wing.density``, ``pml.thickness``, ...).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise CaseError(f"case file {str(path)!r} does not exist")
+    try:
+        with open(path, "rb") as handle:
+            data = tomllib.load(handle)
+    except tomllib.TOMLDecodeError as err:
+        raise CaseError(f"{path}: not valid TOML ({err})") from None
+    case = parse_case(data, base_dir=path.parent, source=path.resolve())
+    if check_mesh:
+        check_groups(case, mesh_groups(case.mesh_file))
+    return case

@@ -1,0 +1,162 @@
+"""The case-file schema as data: frozen specs, the checked :class:`Case`, its
+:class:`CaseResult`, and :class:`CaseError`."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..materials import ALUMINIUM, MEDIA, RUBBER, FluidMaterial, SolidMaterial
+
+__all__ = [
+    "CaseError",
+    "Case",
+    "SolidSpec",
+    "MediumSpec",
+    "FluidSpec",
+    "PMLSpec",
+    "AbsorbingBoundarySpec",
+    "LoadSpec",
+    "OutputSpec",
+    "SolverSpec",
+    "CaseResult",
+    "SOLID_PRESETS",
+    "MEDIUM_PRESETS",
+]
+
+#: Solid presets a material can start from (``preset = "..."``).
+SOLID_PRESETS: dict[str, SolidMaterial] = {"aluminium": ALUMINIUM, "rubber": RUBBER}
+#: Media by ``medium.kind``: the registry :data:`vibroacoustic.materials.MEDIA`
+#: (``"vacuum"``: no fluid) and ``"custom"`` (density and sound speed given).
+MEDIUM_PRESETS: dict[str, FluidMaterial | None] = {**MEDIA, "custom": None}
+
+
+class CaseError(ValueError):
+    """A case file that breaks the schema or does not fit its mesh; the message names the
+    key path (e.g. ``pml.thickness``) and the value."""
+
+
+@dataclass(frozen=True)
+class SolidSpec:
+    """``materials.<volume>``: the solid material of one volume group."""
+
+    volume: str
+    material: SolidMaterial
+    mixed: bool = False
+
+
+@dataclass(frozen=True)
+class MediumSpec:
+    """``medium``: ``kind`` and, unless in vacuo, the fluid."""
+
+    kind: str
+    fluid: FluidMaterial | None
+
+
+@dataclass(frozen=True)
+class FluidSpec:
+    """``fluid``: the fluid volume groups, the wet surface and the centre of the PML /
+    absorbing spheres."""
+
+    volumes: tuple[str, ...]
+    wet_surface: str | None = None
+    centre: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class PMLSpec:
+    """``pml``: a spherical PML about ``fluid.centre``; radius and thickness default to
+    what the mesh's PML volumes span."""
+
+    volumes: tuple[str, ...]
+    inner_radius: float | None = None
+    thickness: float | None = None
+    outer_surface: str | None = None
+    absorption: float = 4.0
+    power: float = 2.0
+    sublayers: int = 4
+    frequency_shift: float | None = None
+
+
+@dataclass(frozen=True)
+class AbsorbingBoundarySpec:
+    """``absorbing_boundary``: a Bayliss-Turkel condition on a sphere about
+    ``fluid.centre``."""
+
+    surface: str
+    order: int = 2
+    radius: float | None = None
+
+
+@dataclass(frozen=True)
+class LoadSpec:
+    """``loads.<surface>``: one load of a type of the registry
+    :data:`vibroacoustic.case.loads.LOAD_TYPES`; ``kind`` is the type's name (``"force"``,
+    ``"pressure"``, ``"normal_velocity"``, ...), ``value`` its amplitude (a number or a
+    3-vector)."""
+
+    surface: str
+    kind: str
+    value: float | tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class OutputSpec:
+    """``outputs``: response surfaces, field points and a control surface."""
+
+    responses: tuple[str, ...] = ()
+    points: Mapping[str, tuple[float, float, float]] = field(default_factory=dict)
+    control_surface: str | None = None
+    control_inside: tuple[str, ...] = ()
+    pressure_reference_pa: float | None = None
+
+
+@dataclass(frozen=True)
+class SolverSpec:
+    """``solver``: back-end and the resolution below which a warning is given."""
+
+    backend: str = "auto"
+    min_elements_per_wavelength: float = 3.0
+
+
+@dataclass(frozen=True)
+class Case:
+    """A checked case file. Build with :func:`~vibroacoustic.case.load_case`; change with
+    :func:`dataclasses.replace` (e.g. fewer frequencies)."""
+
+    name: str
+    mesh_file: Path
+    frequencies_hz: tuple[float, ...]
+    medium: MediumSpec
+    materials: tuple[SolidSpec, ...] = ()
+    fluid: FluidSpec | None = None
+    pml: PMLSpec | None = None
+    absorbing_boundary: AbsorbingBoundarySpec | None = None
+    loads: tuple[LoadSpec, ...] = ()
+    fixed: tuple[str, ...] = ()
+    outputs: OutputSpec = field(default_factory=OutputSpec)
+    solver: SolverSpec = field(default_factory=SolverSpec)
+    description: str = ""
+    source: Path | None = None
+    raw: Mapping[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class CaseResult:
+    """What :func:`~vibroacoustic.case.solve_case` returns: the CSV columns, the metadata
+    and the files."""
+
+    name: str
+    freq_hz: np.ndarray
+    columns: Mapping[str, np.ndarray]
+    metadata: dict[str, Any]
+    paths: tuple[Path, ...] = ()
+
+    def __getitem__(self, column: str) -> np.ndarray:
+        if column not in self.columns:
+            raise KeyError(f"column {column!r} is not in the result: it has {list(self.columns)}")
+        return self.columns[column]

@@ -1,0 +1,155 @@
+"""Solve a case: build the model once, sweep the frequencies, write the results.
+
+:func:`solve_case` writes ``results.csv`` (the columns of
+:class:`~vibroacoustic.case.build.CaseOutputs`) and ``metadata.json``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .build import CaseModel, build_model
+from .parse import load_case
+from .schema import Case, CaseResult
+
+__all__ = ["solve_case"]
+
+logger = logging.getLogger(__name__)
+
+
+def _solution_norm(x: np.ndarray, omega: float) -> dict[str, float]:
+    return {"solution_norm": float(np.linalg.norm(x))}
+
+
+def _sweep(model: CaseModel, freqs: np.ndarray) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """The output columns at every frequency, by the sweep engine (one factorisation of
+    ``A(omega)`` each, :class:`~vibroacoustic.solve.frequency.Direct`); and the solver
+    metadata (back-end, options, ``total_factor_time_s``, ``total_solve_time_s``)."""
+    from ..solve.frequency import Direct, FrequencyProblem, sweep
+
+    # The engine needs an output; a case without output columns still solves (and writes
+    # freq_hz alone).
+    outputs = model.outputs if model.outputs.names else _solution_norm
+    problem = FrequencyProblem(model.operator, model.load, outputs, name=model.case.name)
+    result = sweep(problem, freqs, Direct(backend=model.case.solver.backend))
+    return ({k: result.outputs[k] for k in model.outputs.names},
+            dict(result.metadata["solver"]))
+
+
+def solve_case(case_or_path: Case | str | Path, out_dir: str | Path | None = None
+               ) -> CaseResult:
+    """Solve a case at its frequencies; with ``out_dir``, write ``results.csv`` and
+    ``metadata.json`` there (atomically).
+
+    The system is assembled once (an affine operator over the active unknowns); each
+    frequency is one weighted sum of stored matrices, one factorisation and one solve.
+
+    Returns
+    -------
+    CaseResult
+        ``freq_hz``, the columns of the CSV, the metadata and the paths written.
+    """
+    from ..results import Panel, write_json, write_panel_csv
+
+    start = time.perf_counter()
+    case = case_or_path if isinstance(case_or_path, Case) else load_case(case_or_path)
+    model = build_model(case, start)
+    freqs = np.asarray(case.frequencies_hz, dtype=float)
+    columns, solver_meta = _sweep(model, freqs)
+    if "sound_power_w" in columns:
+        for freq, power in zip(freqs, columns["sound_power_w"]):
+            if power <= 0:
+                logger.warning("%s: radiated power %.3g W <= 0 at %g Hz (lw_db = nan): the "
+                               "mesh or the PML does not resolve this frequency", case.name,
+                               power, freq)
+
+    metadata = _metadata(model, freqs, solver_meta, list(columns))
+    metadata["wall_time_s"] = round(time.perf_counter() - start, 3)
+    paths: tuple[Path, ...] = ()
+    if out_dir is not None:
+        out = Path(out_dir)
+        panel = Panel("results", case.name, freqs, columns, "see metadata.json: columns")
+        csv = write_panel_csv(panel, out / "results.csv")
+        metadata["wall_time_s"] = round(time.perf_counter() - start, 3)
+        paths = (csv, write_json(metadata, out / "metadata.json"))
+        logger.info("%s: %d frequencies, %d unknowns, wrote %s (%.2f s)", case.name,
+                    freqs.size, model.active.size, out, metadata["wall_time_s"])
+    return CaseResult(case.name, freqs, columns, metadata, paths)
+
+
+def _metadata(model: CaseModel, freqs: np.ndarray, solver_meta: dict[str, Any],
+              names: Sequence[str]) -> dict[str, Any]:
+    """``metadata.json`` but for the wall time."""
+    from ..conventions import ACCELERATION_REFERENCE, SOUND_POWER_REFERENCE, TIME_CONVENTION
+    from ..results import package_versions
+
+    case, mesh, parts, pml = model.case, model.mesh, model.parts, model.pml_profile
+    acoustic = parts.acoustic
+    return {
+        "case": {"name": case.name, "description": case.description,
+                 "file": None if case.source is None else str(case.source),
+                 "input": dict(case.raw), "frequencies_hz": freqs.tolist()},
+        "mesh": {"file": str(case.mesh_file.resolve()), "cell_type": type(mesh).__name__,
+                 "n_elements": int(mesh.nelements), "n_vertices": int(mesh.p.shape[1]),
+                 "volumes": {k: int(len(v)) for k, v in mesh.subdomains.items()},
+                 "surfaces": {k: int(len(v)) for k, v in mesh.boundaries.items()},
+                 "load_time_s": round(model.mesh_time_s, 4)},
+        "model": {"kind": model.kind,
+                  "medium": case.medium.kind,
+                  "fluid": None if case.medium.fluid is None
+                  else dataclasses.asdict(case.medium.fluid),
+                  "materials": {m.volume: {**dataclasses.asdict(m.material), "mixed": m.mixed}
+                                for m in case.materials},
+                  "pml": None if pml is None else {
+                      "inner_radius_m": pml.inner_radius,
+                      "thickness_m": pml.thickness,
+                      "absorption_np": pml.absorption, "power": pml.power,
+                      "sublayers": pml.sublayers,
+                      "frequency_shift_rad_s": pml.frequency_shift},
+                  "affine_terms": list(model.full_operator.labels),
+                  "assembly_time_s": round(model.assembly_time_s, 4)},
+        "dofs": {"structure": 0 if parts.structure is None else int(parts.structure.dofs.size),
+                 "fluid": 0 if acoustic is None else int(acoustic.dofs.size),
+                 "fixed": int(model.fixed.size), "unknowns": int(model.active.size)},
+        "resolution": None if acoustic is None else {
+            "elements_per_wavelength_at_max_frequency": round(float(model.resolution), 4),
+            "max_element_size_m": acoustic.max_element_size(),
+            "minimum_advised": case.solver.min_elements_per_wavelength},
+        "solver": {**solver_meta, "n_frequencies": int(freqs.size),
+                   "total_factor_time_s": round(solver_meta["total_factor_time_s"], 4),
+                   "total_solve_time_s": round(solver_meta["total_solve_time_s"], 4)},
+        "columns": _column_doc(names),
+        "conventions": {"time": TIME_CONVENTION, "amplitudes": "peak (not rms)",
+                        "acceleration_reference_ms2": ACCELERATION_REFERENCE,
+                        "sound_power_reference_w": SOUND_POWER_REFERENCE,
+                        "pressure_reference_pa": model.outputs.pressure_reference_pa},
+        "versions": package_versions(),
+        "wall_time_s": None,
+    }
+
+
+def _column_doc(names: Sequence[str]) -> dict[str, str]:
+    doc = {"freq_hz": "frequency, Hz"}
+    for name in names:
+        if name == "sound_power_w":
+            doc[name] = "radiated sound power 1/2 Re int p conj(v_n) dS over the sources, W"
+        elif name == "lw_db":
+            doc[name] = "sound power level 10 lg(W / 1e-12 W), dB"
+        elif name == "control_surface_power_w":
+            doc[name] = "power through outputs.control_surface, W"
+        elif name.endswith("_accel_ms2"):
+            doc[name] = "area average of |a| = omega^2 |u| over the surface, m/s^2 (amplitude)"
+        elif name.endswith("_accel_db"):
+            doc[name] = "acceleration level 20 lg(a / 1e-6 m/s^2), dB"
+        elif name.endswith("_pressure_pa"):
+            doc[name] = "pressure amplitude |p| at the point, Pa"
+        elif name.endswith("_spl_db"):
+            doc[name] = "sound pressure level 20 lg(|p| / sqrt 2 / p_ref), dB"
+    return doc
