@@ -240,3 +240,78 @@ def test_fingerprint_is_the_same_in_another_process(tmp_path):
                            env={**os.environ, "PYTHONHASHSEED": seed}, check=True).stdout
             for seed in ("1", "2")]
     assert runs[0] == runs[1] and len(runs[0].strip()) == 64
+
+
+# --- coefficients as data ---------------------------------------------------------------
+
+_DATA_OPERATOR = """
+import numpy as np, scipy.sparse as sp
+from vibroacoustic.checkpoint import fingerprint
+from vibroacoustic.system.affine import (AffineLoad, AffineOperator, Coefficient, I_OMEGA,
+                                         MINUS_OMEGA_SQUARED)
+n = 6
+k = sp.diags([-1.0, 2.0, -1.0], [-1, 0, 1], shape=(n, n), format="csr")
+pml = Coefficient("-omega^2 alpha^2/omega^^2", kind="pml_mass", parameters=(-1j, 15000.0, 2))
+op = AffineOperator([(Coefficient.constant(1.0 + 0.02j, "1+i eta"), k),
+                     (MINUS_OMEGA_SQUARED, sp.eye(n, format="csr")), (pml, sp.eye(n))])
+load = AffineLoad([(I_OMEGA, np.arange(2.0 * n).reshape(n, 2))])
+digest = fingerprint(op, load=load, names={"z": 1, "a": 2})
+if __name__ == "__main__":
+    print(digest)
+"""
+
+
+def test_data_operators_fingerprint_alike_in_every_process(tmp_path):
+    """Coefficients of registered kinds are hashed by their values: the operator and load
+    built again here, as other objects, give the digest of two fresh processes."""
+    script = tmp_path / "fp_data.py"
+    script.write_text(_DATA_OPERATOR)
+    runs = [subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                           env={**os.environ, "PYTHONHASHSEED": seed}, check=True).stdout
+            for seed in ("3", "4")]
+    namespace: dict = {"__name__": "not_main"}
+    exec(_DATA_OPERATOR, namespace)  # here, as new objects
+    assert runs[0] == runs[1] == namespace["digest"] + "\n"
+
+
+def test_fingerprint_of_data_coefficients_follows_kind_and_parameters():
+    from vibroacoustic.physics.acoustics import PMLProfile
+    from vibroacoustic.system.acoustic import _pml_coefficient
+
+    def operator(pml):
+        terms = [(ONE, sp.eye(4)), (MINUS_OMEGA_SQUARED, sp.eye(4))]
+        terms += [(_pml_coefficient("pml", "pml_radial", pml, s, 1), sp.eye(4))
+                  for s in pml.sublayer_sigma]
+        terms.append((_pml_coefficient("pml", "pml_mass", pml, 2), sp.eye(4)))
+        return AffineOperator(terms)
+
+    base = PMLProfile(0.2, 0.1, 1500.0, sublayers=3)
+    reference = fingerprint(operator(base))
+    assert fingerprint(operator(PMLProfile(0.2, 0.1, 1500.0, sublayers=3))) == reference
+    changed = {
+        "frequency shift": PMLProfile(0.2, 0.1, 1500.0, sublayers=3, frequency_shift=1e4),
+        "absorption (sigma)": PMLProfile(0.2, 0.1, 1500.0, sublayers=3, absorption=5.0),
+        "convention (alpha)": PMLProfile(0.2, 0.1, 1500.0, sublayers=3,
+                                         convention="exp(-iwt)"),
+    }
+    digests = {what: fingerprint(operator(pml)) for what, pml in changed.items()}
+    for what, digest in digests.items():
+        assert digest != reference, what
+    assert len(set(digests.values())) == len(digests)
+    pml = Coefficient("c", kind="pml_mass", parameters=(-1j, 15000.0, 2))
+    assert fingerprint(pml) != fingerprint(Coefficient("c", kind="pml_mass",
+                                                       parameters=(-1j, 15000.0, 3)))
+    assert fingerprint(pml) != fingerprint(Coefficient("d", kind="pml_mass",
+                                                       parameters=pml.parameters))
+
+
+def test_fingerprint_of_an_affine_load_sees_its_terms():
+    from vibroacoustic.system.affine import I_OMEGA, AffineLoad
+
+    b = np.arange(6.0)
+    base = fingerprint(AffineLoad([(I_OMEGA, b)]))
+    assert base == fingerprint(AffineLoad([(I_OMEGA, b.copy())]))
+    assert base != fingerprint(AffineLoad([(ONE, b)]))
+    assert base != fingerprint(AffineLoad([(I_OMEGA, b + 1.0)]))
+    assert base != fingerprint(AffineLoad([(I_OMEGA, b.reshape(3, 2))]))
+    assert base != fingerprint(b)  # an array is not a load

@@ -10,7 +10,8 @@ Every file is written to a temporary name beside its final one and renamed onto 
 the whole result of a task or none of it.
 
 The *fingerprint* is a SHA-256 of everything that decides the results (operator data,
-right-hand side, frequencies, parameters; see :func:`fingerprint`). It is written in the
+right-hand side, frequencies, parameters; :func:`fingerprint`, defined in
+:mod:`vibroacoustic.fingerprints` and importable from here). It is written in the
 manifest when the store is created. A store opened again with another fingerprint refuses
 to hand out the old results (:class:`CheckpointMismatchError`, naming both) unless it is
 opened with ``overwrite=True``, which discards them.
@@ -24,25 +25,24 @@ from __future__ import annotations
 
 import contextlib
 import datetime as _dt
-import functools
-import hashlib
 import json
 import logging
 import os
 import re
 import shutil
-import struct
-from collections.abc import Callable, Iterable, Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .fingerprints import FINGERPRINT_OMEGAS, FINGERPRINT_VERSION, fingerprint
 from .results import atomic_write
 
 __all__ = [
     "CHECKPOINT_FORMAT",
     "FINGERPRINT_OMEGAS",
+    "FINGERPRINT_VERSION",
     "CheckpointMismatchError",
     "CheckpointStore",
     "fingerprint",
@@ -53,222 +53,12 @@ logger = logging.getLogger(__name__)
 #: Format name and version written in every manifest.
 CHECKPOINT_FORMAT = ("vibroacoustic-checkpoint", 1)
 
-#: Angular frequencies (rad/s) at which :func:`fingerprint` evaluates the coefficients
-#: ``f_j(omega)`` of an affine operator: irregular values over the audio band (about 1.2 Hz
-#: to 16 kHz), so that two coefficient functions that differ anywhere ordinary are told
-#: apart.
-FINGERPRINT_OMEGAS = (7.389, 113.7, 1234.5, 12345.6, 101234.5)
-
 _KEY_PATTERN = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.=+-]{0,199}")
 _META_MEMBER = "__meta__"
 
 
 class CheckpointMismatchError(ValueError):
     """A checkpoint folder holds results of a run with other inputs (another fingerprint)."""
-
-
-# --------------------------------------------------------------------------------------
-# fingerprints
-
-
-class _Hasher:
-    """SHA-256 over tagged, length-prefixed records: no two different inputs share a stream."""
-
-    def __init__(self) -> None:
-        self._sha = hashlib.sha256()
-
-    def record(self, tag: str, payload: bytes) -> None:
-        head = tag.encode()
-        self._sha.update(struct.pack("<Q", len(head)) + head)
-        self._sha.update(struct.pack("<Q", len(payload)))
-        self._sha.update(payload)
-
-    def hexdigest(self) -> str:
-        return self._sha.hexdigest()
-
-
-def _float_bytes(value: float) -> bytes:
-    return float(value).hex().encode()
-
-
-def _hash_array(h: _Hasher, arr: np.ndarray) -> None:
-    if arr.dtype.hasobject:
-        raise ValueError(f"an array of dtype {arr.dtype} is not allowed in a fingerprint: "
-                         "must hold numbers, booleans or fixed-width strings")
-    arr = np.ascontiguousarray(arr)
-    h.record("array", f"{arr.dtype.str}|{arr.shape}".encode())
-    h.record("array-data", arr.tobytes())
-
-
-def _hash_sparse(h: _Hasher, matrix: Any) -> None:
-    csr = matrix.tocsr(copy=True)
-    csr.sum_duplicates()
-    csr.sort_indices()
-    h.record("sparse", f"{csr.shape}".encode())
-    for part in (csr.indptr.astype(np.int64), csr.indices.astype(np.int64), csr.data):
-        _hash_array(h, part)
-
-
-def _is_affine_operator(obj: Any) -> bool:
-    return hasattr(obj, "coefficients") and hasattr(obj, "matrices") and hasattr(obj, "shape")
-
-
-def _hash_affine(h: _Hasher, operator: Any) -> None:
-    h.record("affine-operator", f"{tuple(operator.shape)}|{len(operator.matrices)}".encode())
-    for coefficient, matrix in zip(operator.coefficients, operator.matrices):
-        h.record("coefficient-name", str(coefficient.name).encode())
-        for omega in FINGERPRINT_OMEGAS:
-            value = complex(coefficient(omega))
-            h.record("coefficient-value", _float_bytes(value.real) + b"," +
-                     _float_bytes(value.imag))
-        _hash_sparse(h, matrix)
-
-
-def _hash_code(h: _Hasher, code: Any) -> None:
-    h.record("code", code.co_code)
-    h.record("code-names", "|".join(code.co_names).encode())
-    for const in code.co_consts:
-        if hasattr(const, "co_code"):
-            _hash_code(h, const)
-        elif isinstance(const, frozenset):  # member order follows string hashing: sort
-            h.record("const-set", "|".join(sorted(repr(c) for c in const)).encode())
-        else:
-            h.record("const", repr(const).encode())
-
-
-_MAX_DEPTH = 12  # nesting followed inside callables, against reference cycles
-
-
-def _hash_callable(h: _Hasher, function: Callable[..., Any], depth: int) -> None:
-    if isinstance(function, functools.partial):
-        h.record("partial", b"")
-        _hash_callable(h, function.func, depth + 1)
-        _hash_value(h, list(function.args), lenient=True, depth=depth + 1)
-        _hash_value(h, dict(function.keywords), lenient=True, depth=depth + 1)
-        return
-    code = getattr(function, "__code__", None)
-    if code is None:  # a callable object: its class, the code of __call__, its attributes
-        cls = type(function)
-        h.record("callable-object", f"{cls.__module__}.{cls.__qualname__}".encode())
-        call = getattr(cls.__call__, "__code__", None)
-        if call is not None:
-            _hash_code(h, call)
-        attributes = getattr(function, "__dict__", None)
-        if isinstance(attributes, dict):
-            _hash_value(h, attributes, lenient=True, depth=depth + 1)
-        return
-    h.record("function", f"{function.__module__}.{function.__qualname__}".encode())
-    _hash_code(h, code)
-    _hash_value(h, list(function.__defaults__ or ()), lenient=True, depth=depth + 1)
-    for cell in function.__closure__ or ():
-        try:
-            contents = cell.cell_contents
-        except ValueError:  # an empty cell
-            h.record("cell", b"")
-            continue
-        _hash_value(h, contents, lenient=True, depth=depth + 1)
-
-
-def _hash_value(h: _Hasher, value: Any, *, lenient: bool = False, depth: int = 0) -> None:
-    """Feed one value; ``lenient`` (inside callables) hashes unknown objects by type name."""
-    if lenient and depth > _MAX_DEPTH:
-        cls = type(value)
-        h.record("deep", f"{cls.__module__}.{cls.__qualname__}".encode())
-    elif value is None:
-        h.record("none", b"")
-    elif isinstance(value, bool | np.bool_):
-        h.record("bool", b"1" if value else b"0")
-    elif isinstance(value, int | np.integer):
-        h.record("int", str(int(value)).encode())
-    elif isinstance(value, float | np.floating):
-        h.record("float", _float_bytes(value))
-    elif isinstance(value, complex | np.complexfloating):
-        h.record("complex", _float_bytes(value.real) + b"," + _float_bytes(value.imag))
-    elif isinstance(value, str):
-        h.record("str", value.encode())
-    elif isinstance(value, bytes):
-        h.record("bytes", value)
-    elif isinstance(value, os.PathLike):
-        h.record("path", os.fspath(value).encode())
-    elif isinstance(value, np.ndarray):
-        _hash_array(h, value)
-    elif _is_affine_operator(value):
-        _hash_affine(h, value)
-    elif hasattr(value, "tocsr") and hasattr(value, "nnz"):
-        _hash_sparse(h, value)
-    elif isinstance(value, Mapping):
-        h.record("mapping", str(len(value)).encode())
-        for key in sorted(value, key=str):
-            h.record("key", str(key).encode())
-            _hash_value(h, value[key], lenient=lenient, depth=depth + 1)
-    elif isinstance(value, list | tuple):
-        h.record("sequence", str(len(value)).encode())
-        for item in value:
-            _hash_value(h, item, lenient=lenient, depth=depth + 1)
-    elif callable(value):
-        _hash_callable(h, value, depth)
-    elif lenient:
-        cls = type(value)
-        h.record("object", f"{cls.__module__}.{cls.__qualname__}".encode())
-    else:
-        raise ValueError(
-            f"a value of type {type(value).__name__} is not allowed in a fingerprint: must "
-            "be an AffineOperator, a NumPy array, a SciPy sparse matrix, a number, a string, "
-            "bytes, a path, None, a callable, or a list/tuple/dict of these"
-        )
-
-
-def fingerprint(*parts: Any, **named: Any) -> str:
-    """SHA-256 (hex) of the inputs of a run, for :class:`CheckpointStore`.
-
-    Parameters
-    ----------
-    *parts, **named
-        What decides the results. Each may be
-
-        - an affine operator (:class:`vibroacoustic.system.affine.AffineOperator`, or any
-          object with ``shape``, ``coefficients`` and ``matrices``): its shape, and per term
-          the coefficient's name, its values ``f_j(omega)`` at :data:`FINGERPRINT_OMEGAS`
-          (rad/s), and the matrix's shape, dtype and CSR arrays (duplicates summed, indices
-          sorted, so equal matrices hash equal however they were built);
-        - a NumPy array (dtype, shape, bytes) or a SciPy sparse matrix (as above);
-        - a number (exact bits), string, bytes, path, ``None``;
-        - a callable: its module, qualified name and byte code (constants included), its
-          default arguments and the values it closes over (those of the kinds listed here;
-          other objects count by their type only); for a ``functools.partial``, the
-          function and its bound arguments; for a callable object (e.g. a
-          :class:`~vibroacoustic.system.affine.Coefficient`), its class, the code of its
-          ``__call__`` and its attributes;
-        - a list, tuple or dict of these (dict keys in sorted order).
-
-        Named parts count with their names, so ``fingerprint(rhs=b)`` differs from
-        ``fingerprint(load=b)``.
-
-    Returns
-    -------
-    str
-        64 hexadecimal digits.
-
-    Notes
-    -----
-    A callable is identified by its code, not by evaluating it, so the fingerprint is the
-    same in every process that runs the same source on the same Python version (byte code
-    changes between Python versions, and so does the fingerprint: a resume then refuses). Changes the code cannot see (data it
-    reaches through module globals, or inside objects other than those listed) are not
-    detected: use a fresh checkpoint folder when those change.
-    """
-    h = _Hasher()
-    h.record("fingerprint-version", b"1")
-    for part in parts:
-        _hash_value(h, part)
-    for name in sorted(named):
-        h.record("name", name.encode())
-        _hash_value(h, named[name])
-    return h.hexdigest()
-
-
-# --------------------------------------------------------------------------------------
-# the store
 
 
 def _utc_now() -> str:

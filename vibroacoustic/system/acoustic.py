@@ -28,6 +28,11 @@ the pattern of the P2 fluid matrix: evaluating the operator at a frequency is on
 sum of stored arrays (measured 0.1 s for 14 k unknowns, against 1 s to assemble and 0.5 s
 to factorise). The split is exact given the piecewise-constant ``sigma``; what the
 sub-layers cost against a finer profile is measured in ``tests/test_acoustics_studies``.
+
+Every coefficient is data (:mod:`vibroacoustic.system.coefficients`): the kinds
+``pml_tangential``, ``pml_mass`` (power 1 to 3), ``pml_radial`` (term 0 to 2, per
+sub-layer ``sigma_j``), ``pml_bgt_mass`` and ``pml_bgt_curvature`` with the profile's
+``alpha`` and ``omega_s`` as parameters, and ``bgt_curvature`` ``(R, c)`` for the ABC.
 """
 
 from __future__ import annotations
@@ -57,7 +62,14 @@ from ..physics.acoustics import (
     weighted_mass_form,
 )
 from .structure import WHOLE_MESH
-from .affine import I_OMEGA, MINUS_OMEGA_SQUARED, ONE, AffineOperator, Coefficient
+from .affine import (
+    I_OMEGA,
+    MINUS_OMEGA_SQUARED,
+    ONE,
+    AffineLoad,
+    AffineOperator,
+    Coefficient,
+)
 
 __all__ = ["AcousticModel", "AffineLoad", "MIN_ELEMENTS_PER_WAVELENGTH", "robust_mapping"]
 
@@ -107,35 +119,12 @@ def robust_mapping(mesh: Mesh, strict: bool = True) -> MappingIsoparametric | No
     return getattr(mesh, attr)
 
 
-class AffineLoad:
-    """``b(omega) = sum_j g_j(omega) b_j``: a right-hand side affine in frequency."""
-
-    def __init__(self, terms: Sequence[tuple[Coefficient, np.ndarray]]) -> None:
-        if not terms:
-            raise ValueError("terms=[] is not allowed: an affine load needs at least one term")
-        sizes = {np.shape(v) for _, v in terms}
-        if len(sizes) != 1:
-            raise ValueError(f"vectors of an affine load must share one shape, got {sizes}")
-        self.coefficients = tuple(c for c, _ in terms)
-        self.vectors = tuple(np.asarray(v) for _, v in terms)
-        self.shape = self.vectors[0].shape
-
-    def __call__(self, omega: float) -> np.ndarray:
-        return sum(c(omega) * v for c, v in zip(self.coefficients, self.vectors))
-
-    def __add__(self, other: AffineLoad) -> AffineLoad:
-        return AffineLoad(list(zip(self.coefficients, self.vectors))
-                          + list(zip(other.coefficients, other.vectors)))
-
-    def embedded(self, size: int, offset: int) -> AffineLoad:
-        """The load placed at ``offset`` in a vector of ``size`` (e.g. the ``p`` block of
-        the coupled ``[u; p]``)."""
-        out = []
-        for c, v in zip(self.coefficients, self.vectors):
-            full = np.zeros(size, dtype=np.result_type(v, float))
-            full[offset:offset + v.size] = v
-            out.append((c, full))
-        return AffineLoad(out)
+def _pml_coefficient(name: str, kind: str, pml: PMLProfile, *parameters: float
+                     ) -> Coefficient:
+    """A PML coefficient of ``kind``
+    (:data:`~vibroacoustic.system.coefficients.COEFFICIENT_KINDS`): the stretch's ``alpha``
+    and frequency shift ``omega_s``, then ``parameters``."""
+    return Coefficient(name, kind=kind, parameters=(pml.alpha, pml.frequency_shift, *parameters))
 
 
 def _groups(mapping: dict | None) -> dict[str, np.ndarray]:
@@ -291,7 +280,6 @@ class AcousticModel:
         layer = pml.sublayer_of(vertex_r.mean(axis=0))  # per element
         sigma = pml.sublayer_sigma[layer][:, None] * np.ones_like(r_h)
         tau = pml.integrated_sigma(r_h) / r_h
-        alpha = pml.alpha
         x = np.asarray(p2.global_coordinates()) - self.centre[:, None, None]
         rhat = x / np.linalg.norm(x, axis=0)
         kw = {"rhat": rhat}
@@ -302,14 +290,11 @@ class AcousticModel:
         m1 = weighted_mass_form.assemble(p2, weight=sigma + 2 * tau) / c2
         m2 = weighted_mass_form.assemble(p2, weight=2 * sigma * tau + tau ** 2) / c2
         m3 = weighted_mass_form.assemble(p2, weight=sigma * tau ** 2) / c2
-        h = pml.stretch_frequency  # omega^ (= omega without a frequency shift)
         terms: list[tuple[Coefficient, sp.spmatrix]] = [
-            (Coefficient("alpha/omega^", lambda w: alpha / h(w)), t_sigma),
-            (Coefficient("-omega^2 alpha/omega^", lambda w: -w * w * alpha / h(w)), m1),
-            (Coefficient("-omega^2 alpha^2/omega^^2", lambda w: -w * w * alpha ** 2 / h(w) ** 2),
-             m2),
-            (Coefficient("-omega^2 alpha^3/omega^^3", lambda w: -w * w * alpha ** 3 / h(w) ** 3),
-             m3),
+            (_pml_coefficient("alpha/omega^", "pml_tangential", pml), t_sigma),
+            (_pml_coefficient("-omega^2 alpha/omega^", "pml_mass", pml, 1), m1),
+            (_pml_coefficient("-omega^2 alpha^2/omega^^2", "pml_mass", pml, 2), m2),
+            (_pml_coefficient("-omega^2 alpha^3/omega^^3", "pml_mass", pml, 3), m3),
         ]
         for j, sj in enumerate(pml.sublayer_sigma):
             sel = np.flatnonzero(layer == j)
@@ -321,16 +306,12 @@ class AcousticModel:
             rw = tau[sel]
             kw = {"rhat": rhat[:, sel]}
             one = np.ones_like(rw)
-            for m, (name, fun) in enumerate((
-                    (f"omega^/(omega^+alpha sigma_{j})",
-                     lambda w, s=sj: h(w) / (h(w) + alpha * s)),
-                    (f"2 alpha/(omega^+alpha sigma_{j})",
-                     lambda w, s=sj: 2 * alpha / (h(w) + alpha * s)),
-                    (f"alpha^2/(omega^(omega^+alpha sigma_{j}))",
-                     lambda w, s=sj: alpha * alpha / (h(w) * (h(w) + alpha * s))))):
+            for m, name in enumerate((f"omega^/(omega^+alpha sigma_{j})",
+                                      f"2 alpha/(omega^+alpha sigma_{j})",
+                                      f"alpha^2/(omega^(omega^+alpha sigma_{j}))")):
                 weight = one if m == 0 else rw ** m
                 mat = radial_stiffness_form.assemble(sub, weight=weight, **kw)
-                terms.append((Coefficient(name, fun), mat))
+                terms.append((_pml_coefficient(name, "pml_radial", pml, sj, m), mat))
         return terms, t0, m0
 
     def _assemble_abc(self, boundary: str, order: int, radius: float | None
@@ -346,9 +327,8 @@ class AcousticModel:
             (I_OMEGA, bmass / c), (ONE, bmass / radius)]
         if order == 2:
             grad_s = surface_gradient_form.assemble(fb)
-            terms.append((Coefficient("R/(2(1+i omega R/c))",
-                                      lambda w, r=radius: r / (2.0 * (1.0 + 1j * w * r / c))),
-                          grad_s))
+            terms.append((Coefficient("R/(2(1+i omega R/c))", kind="bgt_curvature",
+                                      parameters=(radius, c)), grad_s))
         return terms
 
     def _assemble_pml_termination(self, boundary: str, order: int
@@ -369,20 +349,13 @@ class AcousticModel:
         fb = self.facet_basis(boundary)
         r_out = pml.inner_radius + pml.thickness
         tau = float(pml.integrated_sigma(r_out)) / r_out
-        a, c = pml.alpha, self.fluid.sound_speed
-
-        def st(w: float) -> complex:
-            return 1.0 + a * tau / pml.stretch_frequency(w)
-
+        stretch = (tau, self.fluid.sound_speed, r_out)  # s~_o = 1 + alpha tau / omega^
         bmass = boundary_mass_form.assemble(fb)
         terms: list[tuple[Coefficient, sp.spmatrix]] = [
-            (Coefficient("i k s~^2 + s~/R_o",
-                         lambda w: 1j * w / c * st(w) ** 2 + st(w) / r_out), bmass)]
+            (_pml_coefficient("i k s~^2 + s~/R_o", "pml_bgt_mass", pml, *stretch), bmass)]
         if order == 2:
-            terms.append((Coefficient("r~/(2(1+i k r~))",
-                                      lambda w: r_out * st(w) / (2.0 * (1.0 + 1j * w / c
-                                                                        * r_out * st(w)))),
-                          surface_gradient_form.assemble(fb)))
+            terms.append((_pml_coefficient("r~/(2(1+i k r~))", "pml_bgt_curvature", pml,
+                                           *stretch), surface_gradient_form.assemble(fb)))
         return terms
 
     # --- public API ---------------------------------------------------------------

@@ -1,39 +1,32 @@
-"""Operators affine in frequency: ``A(omega) = sum_j f_j(omega) A_j``.
+"""Operators and loads affine in frequency: ``A(omega) = sum_j f_j(omega) A_j``,
+``b(omega) = sum_j g_j(omega) b_j``.
 
 Every frequency-domain system of the package is assembled once into this form: matrices
-``A_j`` that never change, and scalar coefficients ``f_j(omega)``. Evaluating the operator
-at a frequency is a weighted sum of the stored data arrays on a common sparsity pattern,
-with no finite-element assembly. Reduced-order sweeps project the same terms.
+``A_j`` (vectors ``b_j``) that never change, and scalar coefficients ``f_j(omega)``
+(:mod:`vibroacoustic.system.coefficients`: data, a kind and its parameters). Evaluating the
+operator at a frequency is a weighted sum of the stored data arrays on a common sparsity
+pattern, with no finite-element assembly. Reduced-order sweeps project the same terms.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from collections.abc import Sequence
 
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["Coefficient", "AffineOperator", "ONE", "MINUS_OMEGA_SQUARED", "I_OMEGA"]
+from .coefficients import (
+    CALLABLE,
+    COEFFICIENT_KINDS,
+    I_OMEGA,
+    MINUS_OMEGA_SQUARED,
+    ONE,
+    Coefficient,
+    CoefficientKind,
+)
 
-
-@dataclass(frozen=True)
-class Coefficient:
-    """A named scalar function ``f(omega)`` of the angular frequency (rad/s)."""
-
-    name: str
-    function: Callable[[float], complex]
-
-    def __call__(self, omega: float) -> complex:
-        return complex(self.function(omega))
-
-
-#: ``f = 1``: stiffness-like terms.
-ONE = Coefficient("1", lambda omega: 1.0)
-#: ``f = -omega^2``: mass-like terms.
-MINUS_OMEGA_SQUARED = Coefficient("-omega^2", lambda omega: -omega * omega)
-#: ``f = i omega``: damping-like terms (``exp(+i omega t)``).
-I_OMEGA = Coefficient("i omega", lambda omega: 1j * omega)
+__all__ = ["AffineOperator", "AffineLoad", "Coefficient", "CoefficientKind",
+           "COEFFICIENT_KINDS", "CALLABLE", "ONE", "MINUS_OMEGA_SQUARED", "I_OMEGA"]
 
 
 def _pattern_keys(matrix: sp.csr_matrix) -> np.ndarray:
@@ -168,3 +161,74 @@ class AffineOperator:
 
     def __repr__(self) -> str:
         return f"AffineOperator(shape={self.shape}, terms={list(self.labels)}, nnz={self.nnz})"
+
+
+class AffineLoad:
+    """``b(omega) = sum_j g_j(omega) b_j``: a right-hand side affine in frequency.
+
+    Parameters
+    ----------
+    terms : sequence of (Coefficient, array)
+        All vectors of one shape: ``(n,)``, or ``(n, k)`` for ``k`` load cases that share
+        each factorisation of the operator.
+    """
+
+    def __init__(self, terms: Sequence[tuple[Coefficient, np.ndarray]]) -> None:
+        if not terms:
+            raise ValueError("terms=[] is not allowed: an affine load needs at least one term")
+        sizes = {np.shape(v) for _, v in terms}
+        if len(sizes) != 1:
+            raise ValueError(f"vectors of an affine load must share one shape, got {sizes}")
+        self.coefficients = tuple(c for c, _ in terms)
+        self.vectors = tuple(np.asarray(v) for _, v in terms)
+        self.shape = self.vectors[0].shape
+        if len(self.shape) not in (1, 2):
+            raise ValueError(f"vectors of shape {self.shape} are not allowed in an affine "
+                             "load: must be (n,) or (n, k)")
+
+    @classmethod
+    def constant(cls, vector: np.ndarray) -> AffineLoad:
+        """``b(omega) = vector`` (the coefficient :data:`ONE`)."""
+        return cls([(ONE, vector)])
+
+    @property
+    def labels(self) -> tuple[str, ...]:
+        """Coefficient names, one per term."""
+        return tuple(c.name for c in self.coefficients)
+
+    def coefficient_values(self, omega: float) -> np.ndarray:
+        """``[g_j(omega)]``."""
+        return np.array([c(omega) for c in self.coefficients])
+
+    def __call__(self, omega: float) -> np.ndarray:
+        return np.asarray(sum(c(omega) * v for c, v in zip(self.coefficients, self.vectors)))
+
+    def __add__(self, other: AffineLoad) -> AffineLoad:
+        return AffineLoad(list(zip(self.coefficients, self.vectors))
+                          + list(zip(other.coefficients, other.vectors)))
+
+    def restricted(self, rows: np.ndarray) -> AffineLoad:
+        """The load on the unknowns ``rows`` (e.g. the free DOFs): those rows of every
+        vector."""
+        rows = np.asarray(rows)
+        if rows.dtype.kind not in "biu":
+            raise ValueError(f"rows of dtype {rows.dtype} are not allowed: must be integer "
+                             "indices or a boolean mask")
+        return AffineLoad([(c, v[rows]) for c, v in zip(self.coefficients, self.vectors)])
+
+    def embedded(self, size: int, offset: int) -> AffineLoad:
+        """The load placed at rows ``offset ...`` of a load of ``size`` rows (e.g. the ``p``
+        block of the coupled ``[u; p]``)."""
+        n = self.shape[0]
+        if offset < 0 or offset + n > size:
+            raise ValueError(f"offset={offset!r} is not allowed: a load of {n} rows at that "
+                             f"offset does not fit in {size} rows")
+        out = []
+        for c, v in zip(self.coefficients, self.vectors):
+            full = np.zeros((size,) + v.shape[1:], dtype=np.result_type(v, float))
+            full[offset:offset + n] = v
+            out.append((c, full))
+        return AffineLoad(out)
+
+    def __repr__(self) -> str:
+        return f"AffineLoad(shape={self.shape}, terms={list(self.labels)})"

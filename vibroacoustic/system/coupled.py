@@ -37,8 +37,8 @@ from skfem.generic_utils import OrientedBoundary
 
 from ..physics.coupling import wet_surface_coupling_form
 from ..materials import SolidMaterial
-from .acoustic import AcousticModel, AffineLoad, robust_mapping
-from .affine import MINUS_OMEGA_SQUARED, ONE, AffineOperator, Coefficient
+from .acoustic import AcousticModel, robust_mapping
+from .affine import MINUS_OMEGA_SQUARED, ONE, AffineLoad, AffineOperator, Coefficient
 from .structure import StructuralModel
 
 __all__ = ["CoupledModel"]
