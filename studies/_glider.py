@@ -1,12 +1,12 @@
 """Shared pieces of the glider studies (Figs. 15-17 and air vs water, Sec. 4.3-4.4).
 
-Each study runs :class:`vibroacoustic.glider_sweep.GliderSweep` for the media it needs
+Each study runs :class:`vibroacoustic.models.glider.GliderSweep` for the media it needs
 (three isolation configurations each, one assembly per medium) and turns the results into
 panels whose columns are named ``<configuration>_<medium>``, e.g. ``two_stage_water``;
-the lumped model's curves (:mod:`studies._lumped_glider`) are ``<configuration>_lumped``.
+the lumped model's curves (:mod:`vibroacoustic.lumped.glider`) are ``<configuration>_lumped``.
 
 Resolution of the fluid: a medium's curves are ``nan`` above the sweep's
-:attr:`~vibroacoustic.glider_sweep.GliderSweep.resolved_frequency_hz` (488 Hz for air and
+:attr:`~vibroacoustic.models.glider.GliderSweep.resolved_frequency_hz` (488 Hz for air and
 2.15 kHz for water on the coarse mesh), and the metadata says where each medium
 was cut (``resolved_frequency_hz``). Power levels are also ``nan`` where the computed
 power is not positive (the near-field error of a coarse mesh at low ``ka``).
@@ -23,11 +23,13 @@ import numpy as np
 
 from geometry.sizing import MeshSizing, fluid_element_size, sizing_preset
 from vibroacoustic.conventions import acceleration_level_db, insertion_loss_db
-from vibroacoustic.glider_sweep import GliderSweep, GliderSweepResult
+from vibroacoustic.models.glider import GliderSweep, GliderSweepResult
+from vibroacoustic.models.glider_result import glider_dataset
+from vibroacoustic.models.isolation import CONFIGURATIONS, REFERENCE_CONFIGURATION
 from vibroacoustic.materials import AIR, WATER
 from vibroacoustic.results import Panel, StudyResult
 
-from ._lumped_glider import LumpedGlider, lumped_glider
+from vibroacoustic.lumped.glider import LumpedGlider, lumped_glider
 
 __all__ = [
     "FREQ_HZ",
@@ -55,8 +57,8 @@ FREQ_HZ = np.concatenate([[10.0], np.arange(50.0, 2000.0 + 1e-9, 50.0)])
 #: Field snapshots (VTU) the studies write by default, Hz (the nearest sweep frequency).
 SNAPSHOTS_HZ = (500.0, 1000.0, 2000.0)
 
-CONFIGURATIONS = ("none", "single_stage", "two_stage")
-ISOLATED = ("single_stage", "two_stage")
+#: The isolated configurations (all but the reference).
+ISOLATED = tuple(c for c in CONFIGURATIONS if c != REFERENCE_CONFIGURATION)
 
 
 def glider_study(name: str, media: Sequence[str],
@@ -76,7 +78,7 @@ def glider_study(name: str, media: Sequence[str],
         medium and the lumped model (``None`` unless ``lumped``).
     lumped : bool, optional
         Build the lumped 3-DOF model of the same parts
-        (:func:`studies._lumped_glider.lumped_glider`) for the panels and the metadata.
+        (:func:`vibroacoustic.lumped.glider.lumped_glider`) for the panels and the metadata.
     """
     media = tuple(media)
 
@@ -88,7 +90,8 @@ def glider_study(name: str, media: Sequence[str],
                             snapshots_hz=snapshots_hz, sweep_options=sweep_options)
         model = lumped_glider() if lumped else None
         return StudyResult(name, tuple(panels(results, model)),
-                           metadata(results, mesh, model, fields_dir))
+                           metadata(results, mesh, model, fields_dir),
+                           dataset=glider_dataset(results))
 
     run.__doc__ = f"""Sweep the glider in {' and '.join(media)} and return the panels of {name}.
 
@@ -103,7 +106,7 @@ def glider_study(name: str, media: Sequence[str],
     snapshots_hz : sequence of float
         Snapshot frequencies, Hz (the nearest sweep frequency is used).
     sweep_options : mapping, optional
-        Passed to :meth:`vibroacoustic.glider_sweep.GliderSweep.run` (``checkpoint_dir``,
+        Passed to :meth:`vibroacoustic.models.glider.GliderSweep.run` (``checkpoint_dir``,
         ``scheduler``, ``n_workers``, ``method``, ``tol``).
     """
     return run
@@ -136,13 +139,13 @@ def run_media(media: Sequence[str], mesh: str, freq_hz: Sequence[float], *,
     """One sweep per medium, all three configurations each.
 
     A fluid is swept only at the frequencies its mesh resolves
-    (:attr:`~vibroacoustic.glider_sweep.GliderSweep.resolved_frequency_hz`); its result
+    (:attr:`~vibroacoustic.models.glider.GliderSweep.resolved_frequency_hz`); its result
     is ``nan`` above them, and snapshots above them are not written.
 
     Parameters
     ----------
     media : sequence of str
-        Media of :data:`vibroacoustic.glider_sweep.MEDIA`.
+        Media of :data:`vibroacoustic.materials.MEDIA`.
     mesh : str
         Mesh preset (the sizing per medium is :func:`medium_sizing`).
     freq_hz : sequence of float
@@ -152,7 +155,7 @@ def run_media(media: Sequence[str], mesh: str, freq_hz: Sequence[float], *,
     snapshots_hz : sequence of float, optional
         Snapshot frequencies, Hz.
     sweep_options : mapping, optional
-        Keyword arguments of :meth:`~vibroacoustic.glider_sweep.GliderSweep.run`
+        Keyword arguments of :meth:`~vibroacoustic.models.glider.GliderSweep.run`
         (``checkpoint_dir``, ``scheduler``, ``n_workers``, ``method``, ``tol``).
     """
     freq = np.asarray(freq_hz, dtype=float)
@@ -254,7 +257,7 @@ def insertion_loss_panel(name: str, title: str, results: dict[str, GliderSweepRe
 
 def lumped_acceleration_curves(lumped, freq_hz: Sequence[float]) -> dict[str, np.ndarray]:
     """``<configuration>_lumped``: the lumped wing-mass acceleration level under 1 N, dB
-    re 1e-6 m/s^2 (``lumped`` a :class:`studies._lumped_glider.LumpedGlider`)."""
+    re 1e-6 m/s^2 (``lumped`` a :class:`vibroacoustic.lumped.glider.LumpedGlider`)."""
     return {f"{c}_lumped": acceleration_level_db(lumped.wing_acceleration(c, freq_hz))
             for c in CONFIGURATIONS}
 

@@ -2,7 +2,7 @@
 
 Columns are ``<configuration>_<medium>``; panel ``fig17a`` (in vacuo) also carries the
 lumped 3-DOF model's insertion loss (``<configuration>_lumped``,
-:mod:`studies._lumped_glider`). Runs :class:`vibroacoustic.models.glider.GliderSweep` for
+:mod:`vibroacoustic.lumped.glider`). Runs :class:`vibroacoustic.models.glider.GliderSweep` for
 the media vacuum and water; see ``studies/_glider.py`` for the frequency grid, the
 snapshots and the resolution limit.
 """

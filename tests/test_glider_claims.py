@@ -2,7 +2,7 @@
 
 One fixture (once per session, also under xdist) runs the coarse glider in vacuo and in
 water, all three isolation configurations, at the frequencies below (direct solves), and
-the lumped 3-DOF model of :mod:`studies._lumped_glider` (two ring solves): 27 solves in
+the lumped 3-DOF model of :mod:`vibroacoustic.lumped.glider` (two ring solves): 27 solves in
 vacuo (26 547 unknowns), 24 in water (44 414). Measured (2026-12-12, MUMPS, meshes cached,
 single-threaded with ``OMP_NUM_THREADS=1``) on a grid of the same size: 152 s of CPU,
 i.e. 2.5 minutes of one core (204 s wall on the shared 2-core machine at a load average
@@ -205,7 +205,7 @@ def test_sound_power_peaks_are_reduced_by_isolation(runs):
 def test_lumped_model_matches_the_single_stage_insertion_loss(runs):
     """The paper: "The result trends of the finite element models are in agreement with
     those of the dynamic model in Section 3." The lumped model here
-    (:mod:`studies._lumped_glider`: free chain, masses from the CAD parts, ring axial
+    (:mod:`vibroacoustic.lumped.glider`: free chain, masses from the CAD parts, ring axial
     stiffness from the ring study) has no structural modes, the FE model has them; off
     those modes the single-stage insertion loss in vacuo agrees.
 
@@ -237,7 +237,7 @@ def test_lumped_model_matches_the_single_stage_insertion_loss(runs):
 
 
 def test_free_chain_closed_forms():
-    """The lumped model's free chain (studies/_lumped_glider.py) against closed forms:
+    """The lumped model's free chain (vibroacoustic/lumped/glider.py) against closed forms:
     at low frequency the whole chain moves rigidly, ``a = F / (m_A + m_B + m_C)``
     (quasi-static error ``(f/f_1)^2 = 1e-4`` at 1 Hz: 1e-3 allowed); with ``k_2`` far
     stiffer than ``k_1`` the first elastic frequency is that of two masses on one spring,

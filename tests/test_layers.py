@@ -165,10 +165,6 @@ def test_geometry_imports_nothing_from_vibroacoustic():
     assert offenders == []
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "known cycle, to be removed in its own modules: vibroacoustic.system.structure <-> "
-    "vibroacoustic.system.acoustic (structure imports robust_mapping from acoustic inside a "
-    "method; acoustic imports WHOLE_MESH from structure)"))
 def test_no_import_cycles():
     """No strongly connected component of more than one module among geometry and
     vibroacoustic (a cycle makes import order matter and layers meaningless)."""

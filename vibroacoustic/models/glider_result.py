@@ -9,13 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from ..conventions import (
-    ACCELERATION_REFERENCE,
-    SOUND_POWER_REFERENCE,
-    acceleration_level_db,
-    insertion_loss_db,
-    sound_power_level_db,
-)
+from ..conventions import acceleration_level_db, insertion_loss_db, sound_power_level_db
 from .isolation import REFERENCE_CONFIGURATION
 
 __all__ = ["GliderSweepResult", "glider_dataset"]
@@ -104,6 +98,8 @@ def glider_dataset(results: Mapping[str, GliderSweepResult]) -> Any:
     """
     import xarray as xr
 
+    from ..dataset import ACCELERATION_REFERENCE_TEXT, SOUND_POWER_REFERENCE_TEXT
+
     if not results:
         raise ValueError("results={} is not allowed: give at least one medium's result")
     media = list(results)
@@ -144,7 +140,7 @@ def glider_dataset(results: Mapping[str, GliderSweepResult]) -> Any:
             "units": "m/s^2", "long_name": "area average of the complex acceleration vector "
                                           "on the wing front (amplitude)"}),
         "wing_accel_level_db": (dims, level, {
-            "units": "dB", "reference": f"{ACCELERATION_REFERENCE:g} m/s^2",
+            "units": "dB", "reference": ACCELERATION_REFERENCE_TEXT,
             "long_name": "wing acceleration level 20 lg(a / a_ref)"}),
         "insertion_loss_db": (dims, loss, {
             "units": "dB", "reference": f"configuration {REFERENCE_CONFIGURATION!r}",
@@ -156,7 +152,7 @@ def glider_dataset(results: Mapping[str, GliderSweepResult]) -> Any:
             "units": "W", "long_name": "radiated sound power 1/2 Re int p conj(v_n) dS over "
                                        "the wet surface (nan in vacuo)"})
         data["sound_power_level_db"] = (dims, power_level, {
-            "units": "dB", "reference": f"{SOUND_POWER_REFERENCE:g} W",
+            "units": "dB", "reference": SOUND_POWER_REFERENCE_TEXT,
             "long_name": "sound power level 10 lg(W / W_ref)"})
     coords = {"medium": media, "configuration": configurations,
               "freq_hz": ("freq_hz", freq, {"units": "Hz", "long_name": "frequency"}),

@@ -81,7 +81,10 @@ REDUCED_ABOVE = 6
 class Method(Protocol):
     """A way to sweep a problem over frequency (:class:`Direct`, :class:`Reduced`)."""
 
-    kind: str
+    @property
+    def kind(self) -> str:
+        """``"direct"`` or ``"reduced"``: the name in metadata and checkpoint folders."""
+        ...
 
     def run(self, problem: FrequencyProblem, freqs: np.ndarray, *, store: Store,
             executor: Executor | None, keep: Sequence[int], progress: bool) -> SweepResult:

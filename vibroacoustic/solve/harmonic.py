@@ -153,7 +153,7 @@ class HarmonicProblem:
         cases = xd.shape[1:]  # () for one load case, (k,) for k cases
         load = self.load.reshape((-1,) + (1,) * len(cases))
         rhs = np.broadcast_to(load[f], (f.size,) + cases).copy()
-        if d.size:
+        if self._afd is not None:
             rhs -= self._afd(omega) @ xd
         lu = factorize(self._aff(omega), backend=backend)
         solution = self._solution(omega, lu.solve(rhs), lu.metadata)
@@ -171,6 +171,7 @@ class HarmonicProblem:
         terms = [(ONE, np.broadcast_to(load[f], (f.size,) + cases).astype(complex))]
         if d.size:
             afd = self._afd
+            assert afd is not None
             terms += [(c, -(m @ xd)) for c, m in zip(afd.coefficients, afd.matrices)]
 
         def evaluate(x_free: np.ndarray, omega: float) -> Any:
@@ -188,10 +189,11 @@ class HarmonicProblem:
         x[f] = x_free
         x[d] = xd
         reactions = (self._adf(omega) @ x[f] + self._add(omega) @ xd - load[d]
-                     if d.size else np.zeros((0,) + cases, dtype=complex))
+                     if self._adf is not None and self._add is not None
+                     else np.zeros((0,) + cases, dtype=complex))
         return HarmonicSolution(omega / (2.0 * np.pi), x, reactions, solver)
 
-    def sweep(self, frequencies_hz: Sequence[float],
+    def sweep(self, frequencies_hz: ArrayLike,
               output: Callable[[HarmonicSolution], Any], *, backend: str = "auto",
               progress: bool = True) -> tuple[list[Any], dict[str, Any]]:
         """Solve at each frequency (the sweep engine, direct method) and keep

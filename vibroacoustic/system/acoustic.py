@@ -46,10 +46,10 @@ import numpy as np
 import scipy.sparse as sp
 from skfem import Basis, ElementTetP1, ElementTetP2, FacetBasis
 from skfem.generic_utils import OrientedBoundary
-from skfem.mapping import MappingIsoparametric
 from skfem.mesh import Mesh
 
 from ..materials import FluidMaterial
+from ..mesh.mapping import robust_mapping
 from ..physics.acoustics import (
     PMLProfile,
     boundary_mass_form,
@@ -78,45 +78,6 @@ logger = logging.getLogger(__name__)
 #: Below this many P2 elements per wavelength :meth:`AcousticModel.check_resolution`
 #: warns (about 8 nodes per wavelength; the sphere tests measured 0.05 dB at 4-5).
 MIN_ELEMENTS_PER_WAVELENGTH = 3.0
-
-
-class _RobustIsoparametric(MappingIsoparametric):
-    """scikit-fem's isoparametric mapping with a sturdier inverse: Newton from the element
-    centroid, unclipped, stopping on the largest update (scikit-fem's starts at (.5, .5,
-    .5), outside the reference tetrahedron, clips to the unit cube and sums the updates of
-    all points, which fails to converge on thin curved elements such as a shell layer)."""
-
-    strict = True  #: raise if the inverse does not converge (False: for point location)
-
-    def invF(self, x, tind=None, newton_max_iters=50, newton_tol=1e-12):
-        X = np.full(x.shape, 0.25)
-        step = np.inf
-        for _ in range(newton_max_iters):
-            dX = np.einsum("ijkl,jkl->ikl", self.invDF(X, tind), x - self.F(X, tind))
-            X = X + dX
-            step = float(np.abs(dX).max(initial=0.0))
-            if step < newton_tol:
-                return X
-        if step < 1e-9 or not self.strict:
-            return X
-        raise RuntimeError("inverse isoparametric mapping did not converge "
-                           f"(last step {step:.2e})")
-
-
-def robust_mapping(mesh: Mesh, strict: bool = True) -> MappingIsoparametric | None:
-    """A mapping for bases on curved (``MeshTet2``) meshes whose inverse converges on thin
-    elements; ``None`` (scikit-fem's default) for straight-sided meshes. ``strict=False``
-    returns the last Newton iterate instead of raising, for locating points (the candidate
-    elements that do not contain a point need not converge; they are rejected as outside).
-    """
-    if mesh.affine:
-        return None
-    attr = "_robust_mapping" if strict else "_locating_mapping"
-    if not hasattr(mesh, attr):
-        mapping = _RobustIsoparametric(mesh, mesh.elem(), mesh.bndelem)
-        mapping.strict = strict
-        object.__setattr__(mesh, attr, mapping)
-    return getattr(mesh, attr)
 
 
 def _pml_coefficient(name: str, kind: str, pml: PMLProfile, *parameters: float

@@ -241,10 +241,9 @@ class StructuralModel:
             If the structure lies on both sides of some facets (no outward normal there)
             or on neither.
         """
-        # Imported here: acoustic.py (robust_mapping) imports this module.
         from ..mesh import facet_sides, orient_facets
         from ..physics.coupling import pressure_traction_form
-        from .acoustic import robust_mapping
+        from ..mesh.mapping import robust_mapping
 
         facets = self.facets(boundary)
         solid = np.zeros(self.mesh.nelements, dtype=bool)

@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 import scipy.linalg
 import scipy.sparse as sp
 
@@ -278,7 +279,7 @@ _STATE_FORMAT = "reduced-sweep-state-1"
 
 
 def reduced_sweep_fingerprint(operator: AffineOperator, rhs: np.ndarray,
-                              frequencies_hz: Sequence[float], **options: Any) -> str:
+                              frequencies_hz: ArrayLike, **options: Any) -> str:
     """Fingerprint of a :func:`reduced_sweep` for its checkpoint.
 
     Parameters
@@ -331,7 +332,7 @@ def _open_checkpoint(checkpoint: Any, fp: str, info: dict[str, Any]) -> Checkpoi
 
 
 def reduced_sweep(operator: AffineOperator, rhs: np.ndarray,
-                  frequencies_hz: Sequence[float], *, tol: float = 1e-3,
+                  frequencies_hz: ArrayLike, *, tol: float = 1e-3,
                   n_moments: int = 20, max_points: int = 16, backend: str = "auto",
                   sketch_size: int = 400, seed: int = 0, first_hz: float | None = None,
                   output_rows: Sequence[int] | None = None,
