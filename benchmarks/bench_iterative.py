@@ -5,7 +5,7 @@ Cases
 ``glider``
     The coarse glider structure in vacuo, two-stage isolation (aluminium shells, two rubber
     rings in the mixed P2/P1 form: displacement plus ring-pressure unknowns), driven by
-    1 N on the power module: :class:`vibroacoustic.glider_sweep.GliderSweep`. Preconditioner
+    1 N on the power module: :class:`vibroacoustic.models.glider.GliderSweep`. Preconditioner
     :func:`~vibroacoustic.solve.iterative.structure_preconditioner` (SA on ``K + omega^2
     M`` with the rigid-body modes, 3 x 3 blocks; mass-based Schur complement for the ring
     pressure).
@@ -158,7 +158,7 @@ def run_iterative(case: str, point: str, label: str, a: sp.csr_matrix, b: np.nda
 
 
 def glider_rows(args: argparse.Namespace) -> list[Row]:
-    from vibroacoustic.glider_sweep import GliderSweep
+    from vibroacoustic.models.glider import GliderSweep
 
     start = time.perf_counter()
     sweep = GliderSweep(("two_stage",), medium="vacuum", sizing=args.sizing)
@@ -190,7 +190,7 @@ def glider_rows(args: argparse.Namespace) -> list[Row]:
 
 def glider_water_rows(args: argparse.Namespace) -> list[Row]:
     """The coupled glider in water (Eq. 21), direct against block Gauss-Seidel FGMRES."""
-    from vibroacoustic.glider_sweep import GliderSweep
+    from vibroacoustic.models.glider import GliderSweep
 
     start = time.perf_counter()
     sweep = GliderSweep(("two_stage",), medium="water", sizing=args.sizing)
