@@ -53,13 +53,17 @@ class CaseOutputs:
         self.parts = parts
         self.active = active
         self.pressure_reference_pa = pressure_reference_pa
-        self.powered = [(ld, load_type(ld)) for ld in case.loads
-                        if load_type(ld).power is not None]
+        # The loads that put power into the fluid, and their power terms.
+        self.powered = [(ld, power) for ld in case.loads
+                        if (power := load_type(ld).power) is not None]
         spec = case.outputs
         self.points = (np.array([spec.points[k] for k in spec.points]).T if spec.points
                        else None)
-        self.responses = {s: SurfaceAcceleration(mesh, parts.structure.facets(s))
-                          for s in spec.responses}
+        structure = parts.structure  # there are response surfaces only with a structure
+        self.responses = ({} if structure is None else
+                          {s: SurfaceAcceleration(mesh, structure.facets(s))
+                           for s in spec.responses})
+        self._n_u = 0 if structure is None else structure.n_dofs
         names: list[str] = []
         if parts.acoustic is not None:
             names += ["sound_power_w", "lw_db"]
@@ -90,8 +94,8 @@ class CaseOutputs:
             p = x[parts.fluid_offset:]
             power = wet_surface_power(parts.coupled, x, omega) if parts.coupled is not None \
                 else 0.0
-            for ld, entry in self.powered:
-                power += entry.power(parts, ld, p, omega)
+            for ld, load_power in self.powered:
+                power += load_power(parts, ld, p, omega)
             row["sound_power_w"] = power
             row["lw_db"] = (float(sound_power_level_db(power)) if power > 0 else math.nan)
             if spec.control_surface is not None:
@@ -104,7 +108,7 @@ class CaseOutputs:
                     row[f"{label}_spl_db"] = float(sound_pressure_level_db(
                         value, self.pressure_reference_pa))
         for surface, response in self.responses.items():
-            accel = response(x[:parts.structure.n_dofs], omega)[1]
+            accel = response(x[:self._n_u], omega)[1]
             row[f"{surface}_accel_ms2"] = accel
             row[f"{surface}_accel_db"] = float(acceleration_level_db(accel))
         return row
@@ -195,14 +199,17 @@ def _check_mesh(case: Case, mesh) -> tuple[np.ndarray, np.ndarray, tuple[float, 
     for i, s in enumerate(case.outputs.responses):
         check_touch(mesh, s, f"outputs.responses[{i}]", solid, "structural")
     if case.materials and case.fluid is not None:
-        check_enclosure(mesh, solid, fluid | pml, case)
-    geometry = pml_geometry(mesh, case, solid, fluid) if case.pml is not None else None
-    return solid, fluid, geometry
+        check_enclosure(mesh, solid, fluid | pml, case.fluid, [m.volume for m in case.materials])
+    radii = None
+    if case.pml is not None and case.fluid is not None:  # parse_case: a PML needs a fluid
+        radii = pml_geometry(mesh, case.pml, case.fluid, solid, fluid)
+    return solid, fluid, radii
 
 
-def _assemble(case: Case, mesh, pml_geometry: tuple[float, float] | None):
-    """The structural, acoustic and coupled models; returns ``(parts, operator, PML
-    profile)``."""
+def _assemble(case: Case, mesh, pml_radii: tuple[float, float] | None
+              ) -> tuple[ModelParts, Any, Any]:
+    """The structural, acoustic and coupled models (the PML of ``pml_radii``, its inner
+    radius and thickness); returns ``(parts, operator, PML profile)``."""
     from ..physics.acoustics import PMLProfile
     from ..system import AcousticModel, CoupledModel, StructuralModel
 
@@ -214,11 +221,11 @@ def _assemble(case: Case, mesh, pml_geometry: tuple[float, float] | None):
                                         mixed=[m.volume for m in case.materials if m.mixed])
         except ValueError as err:
             raise wrap("materials", err) from None
-    if case.fluid is not None:
-        fluid = case.medium.fluid
-        kwargs: dict[str, Any] = {"centre": case.fluid.centre}
-        if case.pml is not None:
-            inner, thickness = pml_geometry
+    fluid, fluid_spec = case.medium.fluid, case.fluid  # parse_case: both or neither
+    if fluid is not None and fluid_spec is not None:
+        kwargs: dict[str, Any] = {"centre": fluid_spec.centre}
+        if case.pml is not None and pml_radii is not None:
+            inner, thickness = pml_radii
             try:
                 pml_profile = PMLProfile(inner, thickness, fluid.sound_speed,
                                          absorption=case.pml.absorption, power=case.pml.power,
@@ -233,21 +240,23 @@ def _assemble(case: Case, mesh, pml_geometry: tuple[float, float] | None):
                           abc_order=case.absorbing_boundary.order,
                           abc_radius=case.absorbing_boundary.radius)
         try:
-            acoustic = AcousticModel(mesh, fluid, list(case.fluid.volumes), **kwargs)
+            acoustic = AcousticModel(mesh, fluid, list(fluid_spec.volumes), **kwargs)
         except ValueError as err:
             section = ("pml" if "PML" in str(err) or "pml" in str(err)
                        else "absorbing_boundary" if case.absorbing_boundary is not None
                        and repr(case.absorbing_boundary.surface) in str(err) else "fluid")
             raise wrap(section, err) from None
     if structure is not None and acoustic is not None:
+        assert fluid_spec is not None and fluid_spec.wet_surface is not None  # parse_case
         try:
-            coupled = CoupledModel(structure, acoustic, case.fluid.wet_surface)
+            coupled = CoupledModel(structure, acoustic, fluid_spec.wet_surface)
         except ValueError as err:
             raise wrap("fluid.wet_surface", err) from None
         operator, n, offset = coupled.operator(), coupled.n_dofs, coupled.n_u
     elif structure is not None:
         operator, n, offset = structure.operator(), structure.n_dofs, 0
     else:
+        assert acoustic is not None  # parse_case: a structure or a fluid
         operator, n, offset = acoustic.operator(), acoustic.n_dofs, 0
     return ModelParts(structure, acoustic, coupled, n, offset), operator, pml_profile
 
@@ -266,9 +275,13 @@ def _load_terms(case: Case, parts: ModelParts) -> LoadTerms:
 
 
 def _dofs(parts: ModelParts) -> np.ndarray:
+    """The unknowns some element touches, in the model's numbering."""
     if parts.coupled is not None:
         return parts.coupled.dofs
-    return parts.structure.dofs if parts.structure is not None else parts.acoustic.dofs
+    if parts.structure is not None:
+        return parts.structure.dofs
+    assert parts.acoustic is not None  # _assemble built one of them
+    return parts.acoustic.dofs
 
 
 def build_model(case: Case, start: float | None = None) -> CaseModel:
@@ -288,16 +301,17 @@ def build_model(case: Case, start: float | None = None) -> CaseModel:
     start = time.perf_counter() if start is None else start
     mesh = _load_mesh(case)
     mesh_time = time.perf_counter() - start
-    _, _, geometry = _check_mesh(case, mesh)
+    _, _, pml_radii = _check_mesh(case, mesh)
 
     assembly_start = time.perf_counter()
-    parts, operator, pml_profile = _assemble(case, mesh, geometry)
+    parts, operator, pml_profile = _assemble(case, mesh, pml_radii)
     terms = _load_terms(case, parts)
-    fixed = (np.unique(np.concatenate([parts.structure.boundary_dofs(s) for s in case.fixed]))
-             if case.fixed else np.zeros(0, dtype=np.int64))
+    structure = parts.structure  # parse_case: fixed surfaces need a structure
+    fixed = (np.unique(np.concatenate([structure.boundary_dofs(s) for s in case.fixed]))
+             if case.fixed and structure is not None else np.zeros(0, dtype=np.int64))
     active = np.setdiff1d(_dofs(parts), fixed)
     reduced = operator.submatrix(active, active)
-    load = AffineLoad([(coefficient, vector[active]) for coefficient, vector in terms])
+    load = AffineLoad(terms).restricted(active)
     if case.outputs.pressure_reference_pa is not None:
         p_ref = case.outputs.pressure_reference_pa
     else:

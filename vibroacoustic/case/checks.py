@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .schema import Case, CaseError
+from .schema import Case, CaseError, FluidSpec, PMLSpec
 
 __all__ = ["mesh_groups", "group_references", "check_groups", "element_mask",
            "check_enclosure", "pml_geometry", "check_touch", "normal_from", "wrap"]
@@ -102,9 +102,11 @@ def _touching(mesh, facets: np.ndarray, mask: np.ndarray) -> np.ndarray:
     return side0 | side1
 
 
-def check_enclosure(mesh, solid: np.ndarray, fluid: np.ndarray, case: Case) -> None:
-    """The structure must not reach the outer boundary of the modelled domain, and every
-    facet between structure and fluid must be on the wet surface."""
+def check_enclosure(mesh, solid: np.ndarray, fluid: np.ndarray, spec: FluidSpec,
+                    structure_volumes: Sequence[str]) -> None:
+    """The structure (elements ``solid``, volume groups ``structure_volumes``) must not
+    reach the outer boundary of the modelled domain, and every facet between structure and
+    fluid (elements ``fluid``, the fluid and PML volumes) must be on ``spec.wet_surface``."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
@@ -121,23 +123,23 @@ def check_enclosure(mesh, solid: np.ndarray, fluid: np.ndarray, case: Case) -> N
     graph = coo_matrix((np.ones(rows.size), (rows, cols)), shape=(nv, nv))
     _, label = connected_components(graph, directed=False)
     verts = np.unique(tri)
-    centre = np.asarray(case.fluid.centre)[:, None]
+    centre = np.asarray(spec.centre)[:, None]
     far = verts[np.argmax(np.linalg.norm(mesh.p[:, verts] - centre, axis=0))]
     outer = boundary[label[tri[0]] == label[far]]
     exposed = outer[_touching(mesh, outer, solid)]
     if exposed.size:
         raise CaseError(
-            f"fluid.volumes={list(case.fluid.volumes)}: the fluid domain does not enclose the "
+            f"fluid.volumes={list(spec.volumes)}: the fluid domain does not enclose the "
             f"structure: {exposed.size} of the {outer.size} facets of the outer boundary of the "
-            f"modelled domain belong to the structure ({[m.volume for m in case.materials]})")
+            f"modelled domain belong to the structure ({list(structure_volumes)})")
     s0, s1 = facet_sides(mesh, all_facets, solid)
     f0, f1 = facet_sides(mesh, all_facets, fluid)
     between = all_facets[(s0 & f1) | (s1 & f0)]
-    wet = np.asarray(mesh.boundaries[case.fluid.wet_surface])
+    wet = np.asarray(mesh.boundaries[spec.wet_surface])
     missing = np.setdiff1d(between, wet)
     if missing.size:
         raise CaseError(
-            f"fluid.wet_surface={case.fluid.wet_surface!r}: {missing.size} of the "
+            f"fluid.wet_surface={spec.wet_surface!r}: {missing.size} of the "
             f"{between.size} facets between the structure and the fluid are not in it, so the "
             "fluid would not feel the structure there; tag the whole interface")
 
@@ -147,12 +149,11 @@ def _radii(mesh, mask: np.ndarray, centre: np.ndarray) -> np.ndarray:
     return np.linalg.norm(mesh.p[:, verts] - centre[:, None], axis=0)
 
 
-def pml_geometry(mesh, case: Case, solid: np.ndarray, fluid_only: np.ndarray
-                 ) -> tuple[float, float]:
+def pml_geometry(mesh, spec: PMLSpec, fluid: FluidSpec, solid: np.ndarray,
+                 fluid_only: np.ndarray) -> tuple[float, float]:
     """``(inner radius, thickness)`` of the PML: the case's values checked against what
     the PML volumes span about ``fluid.centre`` (2 % of the thickness), else the mesh's."""
-    spec = case.pml
-    centre = np.asarray(case.fluid.centre)
+    centre = np.asarray(fluid.centre)
     r = _radii(mesh, element_mask(mesh, spec.volumes), centre)
     r_in, r_out = float(r.min()), float(r.max())
     span = r_out - r_in
@@ -165,11 +166,11 @@ def pml_geometry(mesh, case: Case, solid: np.ndarray, fluid_only: np.ndarray
     if abs(inner - r_in) > tol:
         raise CaseError(f"pml.inner_radius={inner!r} does not match the mesh: the PML volumes "
                         f"{list(spec.volumes)} span r = {r_in:.6g} .. {r_out:.6g} m about "
-                        f"fluid.centre={list(case.fluid.centre)}")
+                        f"fluid.centre={list(fluid.centre)}")
     if abs(thickness - span) > tol:
         raise CaseError(f"pml.thickness={thickness!r} does not match the mesh: the PML volumes "
                         f"{list(spec.volumes)} span r = {r_in:.6g} .. {r_out:.6g} m "
-                        f"(thickness {span:.6g} m) about fluid.centre={list(case.fluid.centre)}")
+                        f"(thickness {span:.6g} m) about fluid.centre={list(fluid.centre)}")
     inside = solid | fluid_only
     if inside.any():
         r_max = float(_radii(mesh, inside, centre).max())

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -146,10 +146,18 @@ class LoadType:
 
 # --- the load types ----------------------------------------------------------------------
 
+def _scalar(load: LoadSpec) -> float:
+    """The value of a ``"scalar"`` load type."""
+    return float(cast(float, load.value))
+
+
+# A structural load has a structure and a fluid load a fluid: parse_load checks it.
+
 def _force_terms(model: ModelParts, load: LoadSpec) -> LoadTerms:
     """A total force spread as a uniform traction over the surface."""
     from ..system import ONE
 
+    assert model.structure is not None
     vector = model.structure.surface_load(load.surface, np.asarray(load.value))
     return [(ONE, model.structural(vector))]
 
@@ -158,8 +166,9 @@ def _pressure_terms(model: ModelParts, load: LoadSpec) -> LoadTerms:
     """A uniform pressure pushing into the structure."""
     from ..system import ONE
 
+    assert model.structure is not None
     try:
-        vector = model.structure.pressure_load(load.surface, float(load.value))
+        vector = model.structure.pressure_load(load.surface, _scalar(load))
     except ValueError as err:
         raise CaseError(f"loads.{load.surface}.pressure_pa: {err}") from None
     return [(ONE, model.structural(vector))]
@@ -167,7 +176,8 @@ def _pressure_terms(model: ModelParts, load: LoadSpec) -> LoadTerms:
 
 def _normal_velocity_terms(model: ModelParts, load: LoadSpec) -> LoadTerms:
     """``i omega rho int v_n q dS`` on a wall of the fluid."""
-    return model.fluid(model.acoustic.normal_velocity_load(load.surface, float(load.value)))
+    assert model.acoustic is not None
+    return model.fluid(model.acoustic.normal_velocity_load(load.surface, _scalar(load)))
 
 
 def _normal_velocity_power(model: ModelParts, load: LoadSpec, p: np.ndarray,
@@ -175,7 +185,8 @@ def _normal_velocity_power(model: ModelParts, load: LoadSpec, p: np.ndarray,
     """``1/2 Re int p conj(v_n) dS`` over the moving wall."""
     from ..post import prescribed_velocity_power
 
-    return prescribed_velocity_power(model.acoustic, p, load.surface, float(load.value))
+    assert model.acoustic is not None
+    return prescribed_velocity_power(model.acoustic, p, load.surface, _scalar(load))
 
 
 def _not_on_wet_surface(load: LoadSpec, fluid: FluidSpec | None, key: str) -> None:

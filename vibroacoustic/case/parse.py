@@ -236,12 +236,12 @@ def parse_case(data: Mapping[str, Any], *, base_dir: str | Path = ".",
     if not isinstance(description, str):
         raise CaseError(f"case.description={description!r} is not allowed: must be a string")
 
-    mesh = read.section(data, "mesh", "", required=True)
+    mesh = read.required_section(data, "mesh", "")
     read.check_keys(mesh, "mesh", ["file"])
     mesh_file = Path(base_dir) / read.string(mesh, "file", "mesh")
 
-    freqs = _frequencies(read.section(data, "frequencies", "", required=True))
-    medium_spec = _medium(read.section(data, "medium", "", required=True))
+    freqs = _frequencies(read.required_section(data, "frequencies", ""))
+    medium_spec = _medium(read.required_section(data, "medium", ""))
 
     materials = tuple(_solid(vol, tab) for vol, tab in
                       (read.section(data, "materials", "") or {}).items())

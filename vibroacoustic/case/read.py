@@ -14,8 +14,8 @@ from typing import Any
 from .. import _validate as check
 from .schema import CaseError
 
-__all__ = ["REQUIRED", "join", "check_keys", "section", "number", "integer", "string",
-           "group_names", "vector"]
+__all__ = ["REQUIRED", "join", "check_keys", "section", "required_section", "number",
+           "integer", "string", "group_names", "vector"]
 
 #: Default of a key that must be given.
 REQUIRED = object()
@@ -37,18 +37,24 @@ def check_keys(table: Mapping[str, Any], path: str, allowed: Sequence[str]) -> N
                             f"{sorted(allowed)}")
 
 
-def section(parent: Mapping[str, Any], key: str, path: str, required: bool = False
-            ) -> dict[str, Any] | None:
-    """The sub-table ``[path.key]``; ``None`` when it is absent and not ``required``."""
+def section(parent: Mapping[str, Any], key: str, path: str) -> dict[str, Any] | None:
+    """The sub-table ``[path.key]``, ``None`` when it is absent."""
     full = join(path, key)
     if key not in parent:
-        if required:
-            raise CaseError(f"{full}: required section [{full}] is missing")
         return None
     value = parent[key]
     if not isinstance(value, dict):
         raise CaseError(f"{full}={value!r} is not allowed: must be a table [{full}]")
     return value
+
+
+def required_section(parent: Mapping[str, Any], key: str, path: str) -> dict[str, Any]:
+    """The sub-table ``[path.key]``, which must be there."""
+    table = section(parent, key, path)
+    if table is None:
+        full = join(path, key)
+        raise CaseError(f"{full}: required section [{full}] is missing")
+    return table
 
 
 def _lookup(table: Mapping[str, Any], key: str, path: str, default: Any

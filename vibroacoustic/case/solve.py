@@ -118,7 +118,7 @@ def _metadata(model: CaseModel, freqs: np.ndarray, solver_meta: dict[str, Any],
         "dofs": {"structure": 0 if parts.structure is None else int(parts.structure.dofs.size),
                  "fluid": 0 if acoustic is None else int(acoustic.dofs.size),
                  "fixed": int(model.fixed.size), "unknowns": int(model.active.size)},
-        "resolution": None if acoustic is None else {
+        "resolution": None if acoustic is None or model.resolution is None else {
             "elements_per_wavelength_at_max_frequency": round(float(model.resolution), 4),
             "max_element_size_m": acoustic.max_element_size(),
             "minimum_advised": case.solver.min_elements_per_wavelength},
