@@ -212,6 +212,32 @@ def test_free_shell_under_a_force_moves_as_a_rigid_body(folder):
     assert held.metadata["dofs"]["fixed"] > 0
 
 
+def test_free_shell_under_a_uniform_traction_moves_as_a_rigid_body(folder):
+    """``traction_pa = [0, 0, t]`` on the outer sphere at 10 Hz: the total force is
+    F = t 4 pi a^2 and the free body accelerates at F / m (Newton; measured 5e-5, the
+    curved P2 area and volume); tolerance 5e-3 as for the force. A scalar is refused."""
+    t = 2.0
+    text = (IN_VACUO.replace("values_hz = [500.0, 2000.0]", "values_hz = [10.0]")
+            .replace("[loads.shell_inner]\npressure_pa = 1.0",
+                     f"[loads.wet_surface]\ntraction_pa = [0.0, 0.0, {t}]"))
+    result = solve_case(_write(folder, text, "traction.toml"))
+    mass = ALUMINIUM.density * 4 / 3 * np.pi * (A ** 3 - (A - H) ** 3)
+    force = t * 4 * np.pi * A ** 2
+    assert result["wet_surface_accel_ms2"][0] * mass / force == pytest.approx(1.0, abs=5e-3)
+    with pytest.raises(CaseError, match=r"^loads\.wet_surface\.traction_pa=2\.0 is not allowed: "
+                       r"must be a list of 3 numbers"):
+        load_case(_write(folder, text.replace(f"[0.0, 0.0, {t}]", f"{t}"), "bad.toml"))
+
+
+def test_every_load_type_of_the_registry_is_documented():
+    """docs/case_files.md lists each key of the load registry in its [loads] table."""
+    from vibroacoustic.case import LOAD_TYPES
+
+    docs = (EXAMPLES.parent / "docs" / "case_files.md").read_text()
+    for key in LOAD_TYPES:
+        assert f"| `{key}` " in docs, key
+
+
 # --- bad input ------------------------------------------------------------------------
 
 BASE = (EXAMPLES / "shell_in_water.toml").read_text()

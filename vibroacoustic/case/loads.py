@@ -189,6 +189,21 @@ def _normal_velocity_power(model: ModelParts, load: LoadSpec, p: np.ndarray,
     return prescribed_velocity_power(model.acoustic, p, load.surface, _scalar(load))
 
 
+def _traction_terms(model: ModelParts, load: LoadSpec) -> LoadTerms:
+    """``int t . v dS``: a uniform traction (force per unit area) over the surface."""
+    from skfem import FacetBasis
+
+    from ..physics.elasticity import surface_traction
+    from ..system import ONE
+
+    structure = model.structure
+    assert structure is not None
+    fb = FacetBasis(structure.mesh, structure.basis.elem,
+                    facets=structure.facets(load.surface), intorder=4)
+    vector = surface_traction(np.asarray(load.value, float)).assemble(fb)
+    return [(ONE, model.structural(vector))]
+
+
 def _not_on_wet_surface(load: LoadSpec, fluid: FluidSpec | None, key: str) -> None:
     if fluid is not None and fluid.wet_surface == load.surface:
         raise CaseError(f"{key}: not allowed on fluid.wet_surface={load.surface!r}, "
@@ -204,6 +219,8 @@ LOAD_TYPES: dict[str, LoadType] = {t.key: t for t in (
     LoadType("normal_velocity_ms", "normal_velocity", "normal velocity", "fluid", "scalar",
              _normal_velocity_terms, power=_normal_velocity_power, check=_not_on_wet_surface,
              doc="normal velocity of a wall of the fluid, m/s, positive into the fluid"),
+    LoadType("traction_pa", "traction", "traction", "structure", "vector", _traction_terms,
+             doc="uniform traction (force per unit area), Pa, 3 components"),
 )}
 
 
