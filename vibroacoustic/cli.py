@@ -12,6 +12,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from . import __version__
+from .materials import MEDIA
 
 __all__ = ["main", "build_parser"]
 
@@ -73,7 +74,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="what to mesh: the glider section, or its O-ring / C-ring")
     mesh.add_argument("--preset", choices=("coarse", "reference", "fine"), default="coarse",
                       help="mesh preset (default: coarse)")
-    mesh.add_argument("--medium", choices=("vacuum", "water", "air"), default="vacuum",
+    mesh.add_argument("--medium", choices=tuple(MEDIA), default="vacuum",
                       help="glider only: add a fluid sphere and PML of this medium")
     mesh.add_argument("--out", type=Path, default=Path("results") / "mesh", metavar="DIR",
                       help="output folder (default: ./results/mesh)")
@@ -220,13 +221,10 @@ def _build_mesh(args: argparse.Namespace) -> int:
     from geometry import FluidDomain, GliderGeometry, cached_glider_mesh, cached_ring_mesh
     from geometry.render import render_mesh_png
 
-    from .materials import AIR, WATER
-
     glider = GliderGeometry()
     if args.part == "glider":
-        fluid = None
-        if args.medium != "vacuum":
-            fluid = FluidDomain(material=WATER if args.medium == "water" else AIR)
+        material = MEDIA[args.medium]
+        fluid = None if material is None else FluidDomain(material=material)
         path = cached_glider_mesh(glider, fluid=fluid, sizing=args.preset)
         stem = f"glider_{args.preset}_{args.medium}"
     else:
