@@ -98,6 +98,17 @@ def test_example_through_cli_matches_the_exact_shell(folder, tmp_path):
     assert meta["mesh"]["n_elements"] > 0 and meta["mesh"]["cell_type"] == "MeshTet2"
     assert meta["dofs"]["unknowns"] == meta["dofs"]["structure"] + meta["dofs"]["fluid"]
     assert meta["solver"]["n_frequencies"] == 3 and meta["solver"]["backend"]
+    # results.nc: the same columns on a freq_hz coordinate, with units (the CSV keeps 10
+    # significant digits, the dataset all of them: rtol 1e-9)
+    import xarray as xr
+
+    with xr.open_dataset(out / "results.nc", engine="h5netcdf") as ds:
+        np.testing.assert_array_equal(ds["freq_hz"].values, freq)
+        for name, values in columns.items():
+            np.testing.assert_allclose(ds[name].values, values, rtol=1e-9)
+        assert ds["sound_power_w"].attrs["units"] == "W"
+        assert ds["lw_db"].attrs["reference"] == "1e-12 W"
+        assert json.loads(ds.attrs["metadata_json"])["case"]["name"] == "shell_in_water"
     assert meta["model"]["kind"] == "coupled" and meta["wall_time_s"] > 0
     assert meta["versions"]["numpy"] == np.__version__
     assert not list(out.glob(".*.tmp"))  # atomic writes leave no temporaries

@@ -13,6 +13,9 @@ affine system once, factorises ``A(omega)`` at each frequency and writes
     ``<surface>_accel_ms2`` and ``<surface>_accel_db`` for each response surface (the
     area average of ``|a| = omega^2 |u|``, level re 1e-6 m/s^2),
     ``control_surface_power_w`` and ``<point>_pressure_pa`` / ``<point>_spl_db`` when asked;
+``DIR/results.nc``
+    the same columns as a labelled dataset on the coordinate ``freq_hz``, with units,
+    references and the metadata as attributes (``docs/results_dataset.md``);
 ``DIR/metadata.json``
     the case, mesh sizes, DOF counts, solver metadata, versions and wall time.
 

@@ -160,3 +160,12 @@ class CaseResult:
         if column not in self.columns:
             raise KeyError(f"column {column!r} is not in the result: it has {list(self.columns)}")
         return self.columns[column]
+
+    def to_dataset(self) -> Any:
+        """The columns as an ``xarray.Dataset`` on the coordinate ``freq_hz`` (units and
+        references as attributes, the metadata as ``metadata_json``), as written to
+        ``results.nc`` (:func:`vibroacoustic.dataset.columns_dataset`)."""
+        from ..dataset import columns_dataset
+
+        return columns_dataset(self.freq_hz, self.columns, metadata=self.metadata,
+                               title=f"case {self.name}")

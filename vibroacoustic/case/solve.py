@@ -56,6 +56,7 @@ def solve_case(case_or_path: Case | str | Path, out_dir: str | Path | None = Non
     CaseResult
         ``freq_hz``, the columns of the CSV, the metadata and the paths written.
     """
+    from ..dataset import write_netcdf
     from ..results import Panel, write_json, write_panel_csv
 
     start = time.perf_counter()
@@ -78,7 +79,9 @@ def solve_case(case_or_path: Case | str | Path, out_dir: str | Path | None = Non
         panel = Panel("results", case.name, freqs, columns, "see metadata.json: columns")
         csv = write_panel_csv(panel, out / "results.csv")
         metadata["wall_time_s"] = round(time.perf_counter() - start, 3)
-        paths = (csv, write_json(metadata, out / "metadata.json"))
+        dataset = CaseResult(case.name, freqs, columns, metadata).to_dataset()
+        netcdf = write_netcdf(dataset, out / "results.nc")
+        paths = (csv, netcdf, write_json(metadata, out / "metadata.json"))
         logger.info("%s: %d frequencies, %d unknowns, wrote %s (%.2f s)", case.name,
                     freqs.size, model.active.size, out, metadata["wall_time_s"])
     return CaseResult(case.name, freqs, columns, metadata, paths)
