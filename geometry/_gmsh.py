@@ -153,7 +153,7 @@ def boundary_surfaces(volumes: Iterable[int]) -> set[int]:
 
 def bounding_box(dim: int, tag: int) -> tuple[float, float, float, float, float, float]:
     """``(xmin, ymin, zmin, xmax, ymax, zmax)`` of an entity, m."""
-    return tuple(gmsh.model.getBoundingBox(dim, tag))  # type: ignore[return-value]
+    return tuple(gmsh.model.getBoundingBox(dim, tag))
 
 
 def straighten_inverted_tetrahedra(max_passes: int = 4) -> int:

@@ -127,7 +127,9 @@ def cached_mesh(
         "gmsh": gmsh.__version__,
         "format": CACHE_FORMAT,
         "params": _plain(params),
-        "report": dataclasses.asdict(report) if dataclasses.is_dataclass(report) else repr(report),
+        "report": (dataclasses.asdict(report)
+                   if dataclasses.is_dataclass(report) and not isinstance(report, type)
+                   else repr(report)),
     }
     _write_json_atomic(meta, info)
     return msh

@@ -226,7 +226,7 @@ def hull_properties(mesh: trimesh.Trimesh, density: float | ElasticMedium) -> Hu
         area=float(mesh.area),
         mass=float(props["volume"]) * rho,
         centre_of_gravity=tuple(float(c) for c in props["center_mass"]),  # type: ignore[arg-type]
-        inertia=tuple(tuple(float(v) for v in row) for row in inertia),
+        inertia=tuple((float(row[0]), float(row[1]), float(row[2])) for row in inertia),  # 3 x 3
         extents=tuple(float(e) for e in np.ptp(mesh.vertices, axis=0)),  # type: ignore[arg-type]
     )
 

@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, replace
+from typing import TypedDict, Unpack
 
 from . import _validate as check
 from ._media import AcousticMedium, ElasticMedium, SizingSolid
@@ -135,9 +136,25 @@ class MeshSizing:
         """The parameters as a plain dict (for caching and metadata)."""
         return asdict(self)
 
-    def with_(self, **changes: float) -> MeshSizing:
+    def with_(self, **changes: Unpack[MeshSizingChanges]) -> MeshSizing:
         """A copy with some fields changed (validated again)."""
         return replace(self, **changes)
+
+
+class MeshSizingChanges(TypedDict, total=False):
+    """The fields of :class:`MeshSizing` that :meth:`MeshSizing.with_` may change."""
+
+    f_max: float
+    fluid_elements_per_wavelength: float
+    structure_elements_per_wavelength: float
+    fluid_order: int
+    min_size: float
+    max_size: float
+    fluid_max_size: float
+    thin_floor: float
+    curvature_elements: int
+    pml_layers: int
+    element_order: int
 
 
 #: Named presets; see the module docstring for the reasoning.

@@ -236,7 +236,8 @@ class CheckpointStore:
                              f"must be JSON-serialisable ({err})") from err
         arrays[_META_MEMBER] = np.frombuffer(meta_bytes, dtype=np.uint8)
         with atomic_write(path, "wb") as handle:
-            np.savez(handle, **arrays)
+            # the members are a0, a1, ... and the meta member: none is savez's allow_pickle
+            np.savez(handle, **arrays)  # type: ignore[arg-type]
 
     def load(self, key: str) -> dict[str, Any]:
         """The result stored under ``key`` (arrays bit-identical to those saved).

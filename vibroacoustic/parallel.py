@@ -141,9 +141,10 @@ def _check_scheduler(scheduler: Any) -> str:
         try:
             from distributed import Client
         except ImportError:
-            Client = None  # noqa: N806 - then no object can be a Client
-        if Client is not None and isinstance(scheduler, Client):
-            return "client"
+            pass  # then no object can be a Client
+        else:
+            if isinstance(scheduler, Client):
+                return "client"
     raise ValueError(
         f"scheduler={scheduler!r} is not allowed: must be None (local worker processes), "
         "'serial' (in this process), a scheduler address such as 'tcp://host:8786', or a "

@@ -55,6 +55,8 @@ class Spring:
 def _series(springs: Sequence[Spring], omega: np.ndarray) -> np.ndarray:
     """Stiffness of springs in series, ``1 / sum(1 / k_i)``."""
     compliance = sum(1.0 / s.complex_stiffness(omega) for s in springs)
+    # springs is non-empty (SpringMassChain checks it), so the sum is an array, not 0
+    assert isinstance(compliance, np.ndarray)
     return 1.0 / compliance
 
 

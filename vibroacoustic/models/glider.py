@@ -58,7 +58,7 @@ import logging
 import time
 from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -69,7 +69,7 @@ from geometry.glider import GliderGeometry
 from geometry.sizing import MeshSizing
 
 from .. import _validate as check
-from ..materials import MEDIA, SolidMaterial
+from ..materials import MEDIA, FluidMaterial, SolidMaterial
 from ..solve.frequency import (
     Checkpoints,
     Direct,
@@ -85,6 +85,10 @@ from ..solve.memory import available_memory_bytes
 from ..system.affine import AffineOperator
 from .glider_result import GliderSweepResult
 from .isolation import CONFIGURATIONS, material_map
+
+if TYPE_CHECKING:
+    from ..physics.acoustics import PMLProfile
+    from ..system import AcousticModel, CoupledModel
 
 __all__ = ["GliderSweep", "GliderSweepResult", "MEMORY_FRACTION", "RESOLVED_EDGE_QUANTILE"]
 
@@ -254,7 +258,9 @@ class GliderSweep:
         assembly_start = time.perf_counter()
         first = self.materials[self.configurations[0]]
         self.structure = StructuralModel(self.mesh, first, mixed=names.ISOLATOR_VOLUMES)
-        self.acoustic = self.coupled = self.pml = None
+        self.acoustic: AcousticModel | None = None
+        self.coupled: CoupledModel | None = None
+        self.pml: PMLProfile | None = None
         if self.fluid_domain is not None:
             self._build_fluid(pml_absorption, pml_sublayers)
         self.active = self.coupled.dofs if self.coupled is not None else self.structure.dofs
@@ -293,6 +299,9 @@ class GliderSweep:
         self.pml = PMLProfile(radius, thickness, fluid.sound_speed, absorption=absorption,
                               sublayers=int(n_sub))
         self.centre = tuple(float(c) for c in centre)
+        if not isinstance(fluid, FluidMaterial):
+            raise ValueError(f"fluid_domain.material={fluid!r} is not allowed: the acoustic "
+                             "model needs a vibroacoustic.materials.FluidMaterial")
         self.acoustic = AcousticModel(self.mesh, fluid, [names.FLUID],
                                       pml_subdomains=[names.PML], pml=self.pml,
                                       centre=centre, pml_outer=names.PML_OUTER)
@@ -490,8 +499,9 @@ class GliderSweep:
         metadata["solver"] = _solver_metadata(chosen, results)
         metadata["wall_time_s"] = {"setup": round(self.setup_time_s, 3), "run": round(wall, 3),
                                    "per_frequency": round(wall / freqs.size, 3)}
-        power = ({c: np.asarray(r["power"], dtype=float) for c, r in zip(chosen, results)}
-                 if self.coupled is not None else {})
+        power: dict[str, np.ndarray] = (
+            {c: np.asarray(r["power"], dtype=float) for c, r in zip(chosen, results)}
+            if self.coupled is not None else {})
         return GliderSweepResult(
             self.medium, freqs,
             {c: np.asarray(r["accel"], dtype=float) for c, r in zip(chosen, results)},

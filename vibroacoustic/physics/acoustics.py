@@ -81,6 +81,7 @@ quadrature point on flat-faced thin layers gave -5.6 dB at 100 Hz).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import overload
 
 import numpy as np
 from skfem import BilinearForm, LinearForm
@@ -233,6 +234,7 @@ class PMLProfile:
 
     def stretch_frequency(self, omega: float) -> complex:
         """``omega^ = omega + alpha omega_s`` in ``s = 1 + alpha sigma / omega^``."""
+        assert self.frequency_shift is not None  # __post_init__ sets the default
         return omega + self.alpha * self.frequency_shift
 
     @property
@@ -267,8 +269,15 @@ class PMLProfile:
         xi = (np.asarray(r) - self.inner_radius) / self.thickness
         return np.clip(np.floor(xi * self.sublayers).astype(int), 0, self.sublayers - 1)
 
-    def integrated_sigma(self, r: np.ndarray) -> np.ndarray:
-        """``\\int_R^r sigma dr'`` of the piecewise-constant profile, 1/s * m."""
+    @overload
+    def integrated_sigma(self, r: float) -> float: ...
+
+    @overload
+    def integrated_sigma(self, r: np.ndarray) -> np.ndarray: ...
+
+    def integrated_sigma(self, r: float | np.ndarray) -> float | np.ndarray:
+        """``\\int_R^r sigma dr'`` of the piecewise-constant profile, 1/s * m (a NumPy
+        scalar for a scalar ``r``)."""
         edges = self.sublayer_edges
         sig = self.sublayer_sigma
         cum = np.concatenate([[0.0], np.cumsum(sig * np.diff(edges))])

@@ -44,6 +44,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import ArrayLike
 from skfem import Basis, ElementTetP1, ElementTetP2, FacetBasis
 from skfem.generic_utils import OrientedBoundary
 from skfem.mesh import Mesh
@@ -85,6 +86,7 @@ def _pml_coefficient(name: str, kind: str, pml: PMLProfile, *parameters: float
     """A PML coefficient of ``kind``
     (:data:`~vibroacoustic.system.coefficients.COEFFICIENT_KINDS`): the stretch's ``alpha``
     and frequency shift ``omega_s``, then ``parameters``."""
+    assert pml.frequency_shift is not None  # PMLProfile.__post_init__ sets the default
     return Coefficient(name, kind=kind, parameters=(pml.alpha, pml.frequency_shift, *parameters))
 
 
@@ -385,7 +387,7 @@ class AcousticModel:
         """``lambda / h_max`` at ``frequency_hz``."""
         return self.fluid.sound_speed / frequency_hz / self.max_element_size()
 
-    def check_resolution(self, frequencies_hz: Sequence[float],
+    def check_resolution(self, frequencies_hz: ArrayLike,
                          minimum: float = MIN_ELEMENTS_PER_WAVELENGTH) -> float:
         """Warn (``UserWarning``, naming the number) if at the highest frequency there
         are fewer than ``minimum`` P2 elements per wavelength; return that number."""

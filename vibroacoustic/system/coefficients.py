@@ -117,7 +117,7 @@ def _parameter(kind: CoefficientKind, name: str, value: object) -> Number:
     allowed = kind.choices.get(name)
     if allowed is not None:
         if not isinstance(value, bool | np.bool_) and value in allowed:
-            return int(value)  # type: ignore[call-overload]
+            return int(value)
         raise ValueError(f"{name}={value!r} is not allowed for a {kind.name!r} coefficient: "
                          f"must be one of {list(allowed)}")
     if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Complex):

@@ -213,6 +213,7 @@ def assemble_subdomain_matrices(basis: Basis, groups: Mapping[str, np.ndarray],
         uu = {key: np.empty((n_e, width, width)) for key in
               (("shear", "mass") if is_mixed else ("divergence", "shear", "mass"))}
         if is_mixed:
+            assert pressure_basis is not None  # _check_pressure_basis raised otherwise
             psel = _positions(pressure_basis, elements, name, "pressure basis")
             pdofs = pressure_basis.element_dofs[:, psel]
             n_psi = pdofs.shape[0]
@@ -227,6 +228,7 @@ def assemble_subdomain_matrices(basis: Basis, groups: Mapping[str, np.ndarray],
             if not is_mixed:
                 uu["divergence"][part] = div
                 continue
+            assert pressure_basis is not None  # is_mixed: checked above
             fields = pressure_basis.basis
             psi = np.stack([f[0].value[psel[part]] for f in fields], axis=1)
             wpsi = psi * dx[:, None, :]

@@ -166,7 +166,8 @@ class StructuralModel:
             kuu = kuu + mu * block.shear
             if block.divergence is not None:
                 kuu = kuu + lam * block.divergence
-            else:
+            else:  # a mixed subdomain: it has coupling and pressure_mass
+                assert block.pressure_mass is not None
                 coupling = coupling + block.coupling
                 kpp = kpp - block.pressure_mass / lam
         if n == n_u:
