@@ -75,7 +75,6 @@ from ..solve.frequency import (
     Direct,
     Executor,
     FrequencyProblem,
-    Output,
     Reduced,
     SweepResult,
     resolve_method,
@@ -83,6 +82,7 @@ from ..solve.frequency import (
 )
 from ..solve.memory import available_memory_bytes
 from ..system.affine import AffineOperator
+from .glider_outputs import GliderOutputs
 from .glider_result import GliderSweepResult
 from .isolation import CONFIGURATIONS, material_map
 
@@ -124,53 +124,6 @@ def _frequencies(frequencies_hz: Any) -> np.ndarray:
         raise ValueError(f"frequencies_hz={frequencies_hz!r} is not allowed: give a non-empty "
                          "1-D list of frequencies > 0 Hz")
     return check.positive_array("frequencies_hz", arr)
-
-
-class _Embedded:
-    """Outputs of the glider on the active unknowns: each embeds the solution (or the
-    basis) into the full numbering and reads the structure's or the fluid's part."""
-
-    def __init__(self, n_full: int, active: np.ndarray, response: Any, coupled: Any) -> None:
-        self.n_full, self.active = n_full, active
-        self.response, self.coupled = response, coupled
-        self._reduced: tuple[np.ndarray, Any, Any] | None = None
-
-    def full(self, x: np.ndarray) -> np.ndarray:
-        out = np.zeros((self.n_full,) + x.shape[1:], dtype=complex)
-        out[self.active] = x
-        return out
-
-    def acceleration(self, x: np.ndarray, omega: float) -> tuple[np.ndarray, float]:
-        return self.response(self.full(x), omega)
-
-    def power(self, x: np.ndarray, omega: float) -> float:
-        from ..post.power import wet_surface_power
-
-        return wet_surface_power(self.coupled, self.full(x), omega)
-
-    def reduced(self, basis: np.ndarray) -> tuple[Any, Any]:
-        """The reduced acceleration and power of ``basis`` (built once per basis)."""
-        from ..post.reduced import ReducedSurfaceAcceleration, ReducedWetSurfacePower
-
-        if self._reduced is None or self._reduced[0] is not basis:
-            full = self.full(basis)
-            u_rows = full if self.coupled is None else self.coupled.split(full)[0]
-            radiated = None if self.coupled is None else ReducedWetSurfacePower(self.coupled,
-                                                                                full)
-            self._reduced = (basis, ReducedSurfaceAcceleration(self.response, u_rows),
-                             radiated)
-        return self._reduced[1], self._reduced[2]
-
-    def outputs(self, rows: np.ndarray) -> dict[str, Output]:
-        out = {
-            "accel_vector": Output(lambda x, w: self.acceleration(x, w)[0],
-                                   lambda v: (lambda y, w: self.reduced(v)[0](y, w)[0]), rows),
-            "accel": Output(lambda x, w: self.acceleration(x, w)[1],
-                            lambda v: (lambda y, w: self.reduced(v)[0](y, w)[1]), rows),
-        }
-        if self.coupled is not None:
-            out["power"] = Output(self.power, lambda v: self.reduced(v)[1], rows)
-        return out
 
 
 class GliderSweep:
@@ -345,7 +298,7 @@ class GliderSweep:
         if configuration not in self.operators:
             raise ValueError(f"configuration={configuration!r} is not in this sweep: it has "
                              f"{list(self.configurations)}")
-        outputs = _Embedded(self.load.size, self.active, self.response, self.coupled)
+        outputs = GliderOutputs(self.load.size, self.active, self.response, self.coupled)
         return FrequencyProblem(self.operators[configuration], self.load[self.active],
                                 outputs.outputs(self.output_rows()),
                                 name=f"{self.medium}-{configuration}")

@@ -1,0 +1,72 @@
+"""The glider's outputs (wing acceleration, radiated power) for the sweep engine, on full
+solutions and on reduced coordinates (:mod:`vibroacoustic.post.reduced`)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..solve.frequency import Output
+
+__all__ = ["GliderOutputs"]
+
+
+class GliderOutputs:
+    """The glider's outputs on the active unknowns: each embeds the solution (or the
+    basis) into the full numbering and reads the structure's or the fluid's part.
+
+    Parameters
+    ----------
+    n_full : int
+        Unknowns of the full numbering (structure, then fluid).
+    active : ndarray of int
+        The solved unknowns in the full numbering.
+    response : vibroacoustic.post.acceleration.SurfaceAcceleration
+        The wing-front response.
+    coupled : vibroacoustic.system.CoupledModel or None
+        The coupled model (``None`` in vacuo: no power output).
+    """
+
+    def __init__(self, n_full: int, active: np.ndarray, response: Any, coupled: Any) -> None:
+        self.n_full, self.active = n_full, active
+        self.response, self.coupled = response, coupled
+        self._reduced: tuple[np.ndarray, Any, Any] | None = None
+
+    def full(self, x: np.ndarray) -> np.ndarray:
+        out = np.zeros((self.n_full,) + x.shape[1:], dtype=complex)
+        out[self.active] = x
+        return out
+
+    def acceleration(self, x: np.ndarray, omega: float) -> tuple[np.ndarray, float]:
+        return self.response(self.full(x), omega)
+
+    def power(self, x: np.ndarray, omega: float) -> float:
+        from ..post.power import wet_surface_power
+
+        return wet_surface_power(self.coupled, self.full(x), omega)
+
+    def reduced(self, basis: np.ndarray) -> tuple[Any, Any]:
+        """The reduced acceleration and power of ``basis`` (built once per basis)."""
+        from ..post.reduced import ReducedSurfaceAcceleration, ReducedWetSurfacePower
+
+        if self._reduced is None or self._reduced[0] is not basis:
+            full = self.full(basis)
+            u_rows = full if self.coupled is None else self.coupled.split(full)[0]
+            radiated = None if self.coupled is None else ReducedWetSurfacePower(self.coupled,
+                                                                                full)
+            self._reduced = (basis, ReducedSurfaceAcceleration(self.response, u_rows),
+                             radiated)
+        return self._reduced[1], self._reduced[2]
+
+    def outputs(self, rows: np.ndarray) -> dict[str, Output]:
+        """``accel_vector``, ``accel`` and, with a fluid, ``power``, each reading ``rows``."""
+        out = {
+            "accel_vector": Output(lambda x, w: self.acceleration(x, w)[0],
+                                   lambda v: (lambda y, w: self.reduced(v)[0](y, w)[0]), rows),
+            "accel": Output(lambda x, w: self.acceleration(x, w)[1],
+                            lambda v: (lambda y, w: self.reduced(v)[0](y, w)[1]), rows),
+        }
+        if self.coupled is not None:
+            out["power"] = Output(self.power, lambda v: self.reduced(v)[1], rows)
+        return out
