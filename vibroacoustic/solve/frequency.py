@@ -172,11 +172,14 @@ def sweep(problem: FrequencyProblem, frequencies_hz: ArrayLike, method: Any = "a
     return result
 
 
-def _sweep_task(task: tuple[FrequencyProblem, Store], *, freqs: np.ndarray, method: Any,
-                keep: Sequence[int], progress: bool) -> SweepResult:
-    """One problem of :func:`sweep_many` (runs on a worker)."""
-    problem, store = task
-    return sweep(problem, freqs, method, store=store, keep_solutions=keep, progress=progress)
+def _sweep_task(index: int, *, problems: Sequence[FrequencyProblem], stores: Sequence[Store],
+                freqs: np.ndarray, method: Any, keep: Sequence[int],
+                progress: bool) -> SweepResult:
+    """Problem ``index`` of :func:`sweep_many` (runs on a worker; the problems travel to the
+    workers once, with the function, as in every :func:`~vibroacoustic.parallel.run_tasks`
+    run)."""
+    return sweep(problems[index], freqs, method, store=stores[index], keep_solutions=keep,
+                 progress=progress)
 
 
 def sweep_many(problems: Sequence[FrequencyProblem], frequencies_hz: ArrayLike,
@@ -204,8 +207,9 @@ def sweep_many(problems: Sequence[FrequencyProblem], frequencies_hz: ArrayLike,
         return [sweep(p, frequencies_hz, method, store=s, keep_solutions=keep_solutions,
                       progress=progress) for p, s in zip(problem_list, store_list)], None
     freqs = np.atleast_1d(np.asarray(frequencies_hz, dtype=float))
-    function = functools.partial(_sweep_task, freqs=freqs, method=method,
-                                 keep=tuple(keep_solutions or ()), progress=progress)
-    return executor.run(function, list(zip(problem_list, store_list)),
+    function = functools.partial(_sweep_task, problems=problem_list, stores=store_list,
+                                 freqs=freqs, method=method, keep=tuple(keep_solutions or ()),
+                                 progress=progress)
+    return executor.run(function, list(range(len(problem_list))),
                         keys=[p.name for p in problem_list], checkpoint=None,
                         progress=progress)
