@@ -62,8 +62,7 @@ ISOLATED = tuple(c for c in CONFIGURATIONS if c != REFERENCE_CONFIGURATION)
 
 
 def glider_study(name: str, media: Sequence[str],
-                 panels: Callable[[dict[str, GliderSweepResult], LumpedGlider | None],
-                                  Sequence[Panel]],
+                 panels: Callable[[GliderData, LumpedGlider | None], Sequence[Panel]],
                  *, lumped: bool = False) -> Callable[..., StudyResult]:
     """The ``run`` function of a glider study: sweep ``media``, then build its panels.
 
@@ -74,8 +73,10 @@ def glider_study(name: str, media: Sequence[str],
     media : sequence of str
         Media swept (:func:`run_media`).
     panels : callable
-        ``panels(results, lumped)`` -> the study's panels, from the sweep results per
-        medium and the lumped model (``None`` unless ``lumped``).
+        ``panels(dataset, lumped)`` -> the study's panels, from the glider dataset of the
+        sweeps (:func:`vibroacoustic.models.glider_result.glider_dataset`: coordinates
+        ``medium``, ``configuration``, ``freq_hz``) and the lumped model (``None`` unless
+        ``lumped``).
     lumped : bool, optional
         Build the lumped 3-DOF model of the same parts
         (:func:`vibroacoustic.lumped.glider.lumped_glider`) for the panels and the metadata.
@@ -89,9 +90,10 @@ def glider_study(name: str, media: Sequence[str],
         results = run_media(media, mesh, freq_hz, fields_dir=fields_dir,
                             snapshots_hz=snapshots_hz, sweep_options=sweep_options)
         model = lumped_glider() if lumped else None
-        return StudyResult(name, tuple(panels(results, model)),
-                           metadata(results, mesh, model, fields_dir),
-                           dataset=glider_dataset(results))
+        # The panels (CSV, PNG) are read from the same dataset that results.nc holds.
+        dataset = glider_dataset(results)
+        return StudyResult(name, tuple(panels(dataset, model)),
+                           metadata(results, mesh, model, fields_dir), dataset=dataset)
 
     run.__doc__ = f"""Sweep the glider in {' and '.join(media)} and return the panels of {name}.
 
@@ -203,56 +205,72 @@ def _padded(result: GliderSweepResult, freq: np.ndarray, keep: np.ndarray
                              {c: spread(v) for c, v in result.power.items()}, metadata)
 
 
-def _resolved(result: GliderSweepResult, values: np.ndarray) -> np.ndarray:
-    """``values`` with ``nan`` above the frequency the medium's mesh resolves."""
-    limit = result.metadata.get("resolved_frequency_hz")
-    if limit is None:
-        return values
-    return np.where(result.freq_hz <= limit, values, np.nan)
+GliderData = Any  #: an ``xarray.Dataset`` of :func:`vibroacoustic.models.glider_result.glider_dataset`
 
 
-def _cut_note(results: dict[str, GliderSweepResult]) -> str:
-    freq = next(iter(results.values())).freq_hz
-    cut = [f"{m} > {r.metadata['resolved_frequency_hz']:.0f} Hz" for m, r in results.items()
-           if r.metadata.get("resolved_frequency_hz") is not None
-           and r.metadata["resolved_frequency_hz"] < freq.max()]
+def _dataset(results: GliderData | Mapping[str, GliderSweepResult]) -> GliderData:
+    """The glider dataset itself, or the dataset of a dict of results per medium."""
+    return glider_dataset(results) if isinstance(results, Mapping) else results
+
+
+def _curves(ds: GliderData, variable: str, configurations: Sequence[str]
+            ) -> dict[str, np.ndarray]:
+    """``<configuration>_<medium>`` columns of one variable of the dataset, ``nan`` above
+    the frequency each medium's mesh resolves."""
+    freq = ds["freq_hz"].values
+    curves = {}
+    for medium in ds["medium"].values.tolist():
+        limit = float(ds["resolved_frequency_hz"].sel(medium=medium))
+        keep = np.ones(freq.size, bool) if np.isnan(limit) else freq <= limit
+        for c in configurations:
+            values = ds[variable].sel(medium=medium, configuration=c).values
+            curves[f"{c}_{medium}"] = np.where(keep, values, np.nan)
+    return curves
+
+
+def _cut_note(ds: GliderData) -> str:
+    freq = ds["freq_hz"].values
+    cut = [f"{m} > {float(limit):.0f} Hz" for m, limit in
+           zip(ds["medium"].values.tolist(), ds["resolved_frequency_hz"].values)
+           if np.isfinite(limit) and limit < freq.max()]
     return f" (not resolved, blank: {', '.join(cut)})" if cut else ""
 
 
-def acceleration_panel(name: str, title: str, results: dict[str, GliderSweepResult],
+def acceleration_panel(name: str, title: str,
+                       results: GliderData | Mapping[str, GliderSweepResult],
                        configurations: Sequence[str] = CONFIGURATIONS,
                        extra: dict[str, np.ndarray] | None = None) -> Panel:
-    """Wing acceleration level (dB re 1e-6 m/s^2) per configuration and medium, plus
-    ``extra`` curves (e.g. the lumped model's)."""
-    freq = next(iter(results.values())).freq_hz
-    curves = {f"{c}_{m}": _resolved(r, r.acceleration_level_db(c)) for m, r in results.items()
-              for c in configurations}
+    """Wing acceleration level (dB re 1e-6 m/s^2) per configuration and medium of the
+    glider dataset (or of results per medium), plus ``extra`` curves (e.g. the lumped
+    model's)."""
+    ds = _dataset(results)
+    curves = _curves(ds, "wing_accel_level_db", configurations)
     curves.update(extra or {})
-    return Panel(name, title + _cut_note(results), freq, curves,
+    return Panel(name, title + _cut_note(ds), ds["freq_hz"].values, curves,
                  "Wing acceleration level (dB re 1e-6 m/s²)")
 
 
-def power_panel(name: str, title: str, results: dict[str, GliderSweepResult],
+def power_panel(name: str, title: str, results: GliderData | Mapping[str, GliderSweepResult],
                 configurations: Sequence[str] = CONFIGURATIONS) -> Panel:
     """Radiated sound power level (dB re 1e-12 W); ``nan`` where the computed power is not
     positive (the near-field error of a coarse mesh at low ka) or the mesh does not
     resolve the medium."""
-    freq = next(iter(results.values())).freq_hz
-    curves = {f"{c}_{m}": _resolved(r, r.sound_power_level_db(c)) for m, r in results.items()
-              for c in configurations}
-    return Panel(name, title + _cut_note(results), freq, curves,
+    ds = _dataset(results)
+    return Panel(name, title + _cut_note(ds), ds["freq_hz"].values,
+                 _curves(ds, "sound_power_level_db", configurations),
                  "Sound power level (dB re 1e-12 W)")
 
 
-def insertion_loss_panel(name: str, title: str, results: dict[str, GliderSweepResult],
+def insertion_loss_panel(name: str, title: str,
+                         results: GliderData | Mapping[str, GliderSweepResult],
                          extra: dict[str, np.ndarray] | None = None) -> Panel:
     """Insertion loss of the wing acceleration against no isolation, Eq. (24), dB, plus
     ``extra`` curves."""
-    freq = next(iter(results.values())).freq_hz
-    curves = {f"{c}_{m}": _resolved(r, r.insertion_loss_db(c)) for m, r in results.items()
-              for c in ISOLATED}
+    ds = _dataset(results)
+    curves = _curves(ds, "insertion_loss_db", ISOLATED)
     curves.update(extra or {})
-    return Panel(name, title + _cut_note(results), freq, curves, "Insertion loss (dB)")
+    return Panel(name, title + _cut_note(ds), ds["freq_hz"].values, curves,
+                 "Insertion loss (dB)")
 
 
 def lumped_acceleration_curves(lumped, freq_hz: Sequence[float]) -> dict[str, np.ndarray]:

@@ -25,13 +25,13 @@ DESCRIPTION = "wing acceleration and radiated sound power with air and water as 
 MEDIA = ("air", "water")
 
 
-def _panels(results, lumped):
+def _panels(dataset, lumped):
     return (
         acceleration_panel("air_vs_water_acceleration", "Wing acceleration, air vs water",
-                           results),
-        power_panel("air_vs_water_power", "Sound power level, air vs water", results),
+                           dataset),
+        power_panel("air_vs_water_power", "Sound power level, air vs water", dataset),
         insertion_loss_panel("air_vs_water_insertion_loss", "Insertion loss, air vs water",
-                             results),
+                             dataset),
     )
 
 

@@ -18,12 +18,12 @@ DESCRIPTION = "wing acceleration of the glider, in vacuo (the paper's 'in air') 
 MEDIA = ("vacuum", "water")
 
 
-def _panels(results, lumped):
-    freq = results["vacuum"].freq_hz
+def _panels(dataset, lumped):
+    freq = dataset["freq_hz"].values
     return (
-        acceleration_panel("fig15a", "Fig. 15a: in vacuo", {"vacuum": results["vacuum"]},
+        acceleration_panel("fig15a", "Fig. 15a: in vacuo", dataset.sel(medium=["vacuum"]),
                            extra=lumped_acceleration_curves(lumped, freq)),
-        acceleration_panel("fig15b", "Fig. 15b: in water", {"water": results["water"]}),
+        acceleration_panel("fig15b", "Fig. 15b: in water", dataset.sel(medium=["water"])),
     )
 
 

@@ -16,8 +16,8 @@ DESCRIPTION = "radiated sound power level of the glider in water (Fig. 16)"
 MEDIA = ("water",)
 
 
-def _panels(results, lumped):
-    return (power_panel("fig16", "Fig. 16: sound power level in water", results),)
+def _panels(dataset, lumped):
+    return (power_panel("fig16", "Fig. 16: sound power level in water", dataset),)
 
 
 run = glider_study(NAME, MEDIA, _panels)

@@ -18,12 +18,12 @@ DESCRIPTION = "insertion loss of single- and two-stage isolation, in vacuo and i
 MEDIA = ("vacuum", "water")
 
 
-def _panels(results, lumped):
-    freq = results["vacuum"].freq_hz
+def _panels(dataset, lumped):
+    freq = dataset["freq_hz"].values
     return (
-        insertion_loss_panel("fig17a", "Fig. 17a: in vacuo", {"vacuum": results["vacuum"]},
+        insertion_loss_panel("fig17a", "Fig. 17a: in vacuo", dataset.sel(medium=["vacuum"]),
                              extra=lumped_insertion_loss_curves(lumped, freq)),
-        insertion_loss_panel("fig17b", "Fig. 17b: in water", {"water": results["water"]}),
+        insertion_loss_panel("fig17b", "Fig. 17b: in water", dataset.sel(medium=["water"])),
     )
 
 

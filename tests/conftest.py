@@ -1,6 +1,35 @@
-"""Test configuration: make the helper modules beside the tests importable."""
+"""Test configuration: make the helper modules beside the tests importable, and keep the
+BLAS thread variables of the test process as they were when the session started."""
 
+import os
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 
+import pytest
+
 sys.path.insert(0, str(Path(__file__).parent))
+
+from vibroacoustic.parallel import BLAS_THREAD_VARIABLES  # noqa: E402
+
+_SESSION_START = {name: os.environ.get(name) for name in BLAS_THREAD_VARIABLES}
+
+
+def _put_back() -> None:
+    for name, value in _SESSION_START.items():
+        if value is None:
+            os.environ.pop(name, None)
+        else:
+            os.environ[name] = value
+
+
+@pytest.fixture(autouse=True)
+def _blas_environment_kept() -> Iterator[None]:
+    """Starting or closing worker processes, distributed writes ``OMP_NUM_THREADS=1`` and
+    its kin into this process's environment (with the clusters the tests start themselves,
+    as a user's would, also at a module fixture's teardown); a subprocess started by a
+    later test would then run BLAS on one thread and differ in the last bits from this
+    process. Every test starts and ends with the session's values."""
+    _put_back()
+    yield
+    _put_back()

@@ -237,6 +237,17 @@ def test_glider_study_writes_named_columns(tmp_path, monkeypatch):
     fields = sorted(p.name for p in (tmp_path / "fig17" / "fields").iterdir())
     assert fields == sorted(f"{m}_{c}_600Hz.vtu" for m in ("vacuum", "water")
                             for c in ("none", "single_stage", "two_stage"))
+    # results.nc: the dataset the CSVs were written from (CSV: 10 significant digits)
+    with xr.open_dataset(tmp_path / "fig17" / "results.nc", engine="h5netcdf") as ds:
+        assert list(ds["medium"].values) == ["vacuum", "water"]
+        assert list(ds["configuration"].values) == ["none", "single_stage", "two_stage"]
+        np.testing.assert_array_equal(ds["freq_hz"].values, [300.0, 600.0])
+        _, columns = read_panel_csv(tmp_path / "fig17" / "fig17b.csv")
+        np.testing.assert_allclose(
+            ds["insertion_loss_db"].sel(medium="water", configuration="two_stage").values,
+            columns["two_stage_water"], rtol=1e-9)
+        assert ds["insertion_loss_db"].attrs["units"] == "dB"
+        assert ds["wing_accel_vector"].dims[-1] == "complex"
 
 
 @pytest.mark.parametrize("flags, expected", [([], "fields"), (["--no-fields"], None)])

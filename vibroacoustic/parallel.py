@@ -205,9 +205,30 @@ def _client(mode: str, scheduler: Any, n_workers: int,
         "env": {name: "1" for name in BLAS_THREAD_VARIABLES},
     }
     options.update(cluster_options or {})
-    with distributed.LocalCluster(**options) as cluster, \
+    with _environment_kept(BLAS_THREAD_VARIABLES), \
+            distributed.LocalCluster(**options) as cluster, \
             distributed.Client(cluster, set_as_default=False) as client:
         yield client
+
+
+@contextlib.contextmanager
+def _environment_kept(names: Sequence[str]) -> Iterator[None]:
+    """Put back this process's values of ``names`` afterwards.
+
+    Starting worker processes, distributed (2026.11) writes ``OMP_NUM_THREADS=1`` and its
+    kin into this process's own environment (its ``pre-spawn-environ``); the processes this
+    one starts later would then inherit one BLAS thread and compute differently in the
+    last bits from this process (measured: a reduced sweep resumed after a killed
+    subprocess differed at 1e-16 relative)."""
+    before = {name: os.environ.get(name) for name in names}
+    try:
+        yield
+    finally:
+        for name, value in before.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
 
 
 def _fail(err: BaseException, index: int, key: str) -> TaskError:

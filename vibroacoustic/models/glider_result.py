@@ -94,7 +94,9 @@ def glider_dataset(results: Mapping[str, GliderSweepResult]) -> Any:
     ``wing_accel_vector`` (complex, m/s^2), ``wing_accel_level_db`` (dB re 1e-6 m/s^2),
     ``insertion_loss_db`` (Eq. 24 against ``none``, dB), and, where a medium radiates,
     ``sound_power_w`` (W) and ``sound_power_level_db`` (dB re 1e-12 W); ``nan`` where a
-    medium was not swept or has no such quantity. All media must share one frequency grid.
+    medium was not swept or has no such quantity; and ``resolved_frequency_hz`` per medium
+    (Hz, ``nan`` in vacuo), above which a fluid's values are not to be trusted. All media
+    must share one frequency grid.
     """
     import xarray as xr
 
@@ -121,8 +123,11 @@ def glider_dataset(results: Mapping[str, GliderSweepResult]) -> Any:
     power = np.full(shape, np.nan)
     power_level = np.full(shape, np.nan)
     has_reference = REFERENCE_CONFIGURATION in configurations
+    resolved = np.full(len(media), np.nan)
     for i, medium in enumerate(media):
         r = results[medium]
+        limit = r.metadata.get("resolved_frequency_hz")
+        resolved[i] = np.nan if limit is None else float(limit)
         for j, c in enumerate(configurations):
             accel[i, j] = r.accel[c]
             vector[i, j] = r.accel_vector[c]
@@ -154,6 +159,10 @@ def glider_dataset(results: Mapping[str, GliderSweepResult]) -> Any:
         data["sound_power_level_db"] = (dims, power_level, {
             "units": "dB", "reference": SOUND_POWER_REFERENCE_TEXT,
             "long_name": "sound power level 10 lg(W / W_ref)"})
+    data["resolved_frequency_hz"] = (("medium",), resolved, {
+        "units": "Hz", "long_name": "highest frequency the fluid mesh resolves (90 % of the "
+                                    "fluid element edges give >= 3 quadratic elements per "
+                                    "wavelength); nan: no fluid, nothing to resolve"})
     coords = {"medium": media, "configuration": configurations,
               "freq_hz": ("freq_hz", freq, {"units": "Hz", "long_name": "frequency"}),
               "axis": ["x", "y", "z"]}

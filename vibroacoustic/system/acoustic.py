@@ -50,6 +50,7 @@ from skfem.generic_utils import OrientedBoundary
 from skfem.mesh import Mesh
 
 from ..materials import FluidMaterial
+from ..mesh import facet_sides
 from ..mesh.mapping import robust_mapping
 from ..physics.acoustics import (
     PMLProfile,
@@ -334,10 +335,8 @@ class AcousticModel:
             raise ValueError(f"boundary={boundary!r} is not in the mesh: it has "
                              f"{sorted(groups)}")
         facets = np.asarray(groups[boundary])
-        touches = (self.element_mask[self.mesh.f2t[0, facets]]
-                   | np.where(self.mesh.f2t[1, facets] >= 0,
-                              self.element_mask[np.maximum(self.mesh.f2t[1, facets], 0)],
-                              False))
+        side0, side1 = facet_sides(self.mesh, facets, self.element_mask)
+        touches = side0 | side1
         if not touches.all():
             raise ValueError(f"boundary={boundary!r}: {int((~touches).sum())} of its facets "
                              "touch no fluid element")
@@ -349,7 +348,8 @@ class AcousticModel:
         boundary). On a surface with fluid on both sides the side is that of the facet's
         first fluid element."""
         facets = self.facets(boundary)
-        ori = np.where(self.element_mask[self.mesh.f2t[0, facets]], 0, 1)
+        side0, _ = facet_sides(self.mesh, facets, self.element_mask)
+        ori = np.where(side0, 0, 1)
         oriented = OrientedBoundary(np.asarray(facets, dtype=np.int32), ori)
         return FacetBasis(self.mesh, self.element, facets=oriented,
                           mapping=robust_mapping(self.mesh),

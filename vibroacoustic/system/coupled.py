@@ -35,6 +35,7 @@ import scipy.sparse as sp
 from skfem import ElementTetP2, ElementVector, FacetBasis
 from skfem.generic_utils import OrientedBoundary
 
+from ..mesh import facet_sides
 from ..physics.coupling import wet_surface_coupling_form
 from ..materials import SolidMaterial
 from .acoustic import AcousticModel, robust_mapping
@@ -86,11 +87,8 @@ class CoupledModel:
         solid[structure.elements] = True
         fluid = np.zeros(mesh.nelements, dtype=bool)
         fluid[acoustic.elements] = True
-        e0, e1 = mesh.f2t[0, facets], mesh.f2t[1, facets]
-        s0 = solid[e0]
-        s1 = np.where(e1 >= 0, solid[np.maximum(e1, 0)], False)
-        f0 = fluid[e0]
-        f1 = np.where(e1 >= 0, fluid[np.maximum(e1, 0)], False)
+        s0, s1 = facet_sides(mesh, facets, solid)
+        f0, f1 = facet_sides(mesh, facets, fluid)
         ok = (s0 & f1) | (s1 & f0)
         if not ok.all():
             raise ValueError(f"wet_surface={wet_surface!r}: {int((~ok).sum())} of "
