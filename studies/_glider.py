@@ -209,8 +209,12 @@ GliderData = Any  #: an ``xarray.Dataset`` of :func:`vibroacoustic.models.glider
 
 
 def _dataset(results: GliderData | Mapping[str, GliderSweepResult]) -> GliderData:
-    """The glider dataset itself, or the dataset of a dict of results per medium."""
-    return glider_dataset(results) if isinstance(results, Mapping) else results
+    """The glider dataset itself, or the dataset of a dict of results per medium (an
+    ``xarray.Dataset`` is a mapping too: tell them apart by the results' type)."""
+    if isinstance(results, Mapping) and all(isinstance(r, GliderSweepResult)
+                                            for r in results.values()):
+        return glider_dataset(results)
+    return results
 
 
 def _curves(ds: GliderData, variable: str, configurations: Sequence[str]
