@@ -33,7 +33,8 @@ import numpy as np
 from vibroacoustic.models.glider import GliderSweep
 from vibroacoustic.results import atomic_write
 from vibroacoustic.solve import factorize
-from vibroacoustic.solve.reduced import check_against_direct, reduced_sweep
+from vibroacoustic.solve.reduced import reduced_sweep
+from vibroacoustic.solve.verify import check_against_direct
 
 
 def _rss_bytes() -> int:

@@ -21,8 +21,8 @@ import pytest
 import scipy.sparse as sp
 
 from vibroacoustic.solve import factorize
+from vibroacoustic.solve.verify import check_against_direct
 from vibroacoustic.solve.reduced import (
-    check_against_direct,
     moment_basis,
     reduced_sweep,
     sparse_sign_embedding,

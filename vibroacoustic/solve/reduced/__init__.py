@@ -2,14 +2,13 @@
 
 from .krylov import MomentBasis, moment_basis
 from .sketch import sparse_sign_embedding
-from .sweep import ReducedSweepResult, check_against_direct, reduced_sweep, \
+from .sweep import ReducedSweepResult, reduced_sweep, \
     reduced_sweep_fingerprint
 from .taylor import taylor_coefficients
 
 __all__ = [
     "MomentBasis",
     "ReducedSweepResult",
-    "check_against_direct",
     "moment_basis",
     "reduced_sweep",
     "reduced_sweep_fingerprint",

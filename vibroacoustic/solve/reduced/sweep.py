@@ -16,7 +16,8 @@ For ``A(omega) x = b`` with ``A(omega) = sum_q f_q(omega) A_q``
 
 The cost is one factorisation and ``n_moments`` solves per expansion point, plus small
 dense work per output frequency, so it hardly grows with the number of frequencies. The
-indicator is not a bound: :func:`check_against_direct` compares outputs with direct solves.
+indicator is not a bound: :func:`vibroacoustic.solve.verify.check_against_direct` compares
+outputs with direct solves.
 
 Resume: with ``checkpoint`` the whole state of the greedy (basis, projected terms,
 sketches, expansion points, timings) is written atomically after every expansion point
@@ -49,7 +50,7 @@ from .krylov import moment_basis
 from .projection import Projection, row_scaling, unknown_scaling
 from .sketch import sparse_sign_embedding
 
-__all__ = ["ReducedSweepResult", "reduced_sweep", "check_against_direct"]
+__all__ = ["ReducedSweepResult", "reduced_sweep", "reduced_sweep_fingerprint"]
 
 logger = logging.getLogger(__name__)
 
@@ -348,40 +349,3 @@ def reduced_sweep(operator: AffineOperator, rhs: np.ndarray,
                               indicator,
                               [p / (2 * np.pi) for p in points], list(history), converged,
                               metadata)
-
-
-def check_against_direct(result: ReducedSweepResult, operator: AffineOperator,
-                         rhs: np.ndarray, indices: Sequence[int],
-                         output: Callable[[np.ndarray], np.ndarray], *,
-                         backend: str = "auto") -> dict[str, Any]:
-    """Compare an output of the reduced sweep with direct solves at chosen frequencies.
-
-    Parameters
-    ----------
-    result : ReducedSweepResult
-    operator, rhs :
-        The system the sweep solved.
-    indices : sequence of int
-        Frequencies (indices into ``result.freq_hz``) to check.
-    output : callable
-        ``output(x) -> array`` of positive amplitudes (e.g. an acceleration magnitude).
-
-    Returns
-    -------
-    dict
-        ``freq_hz``, ``db_error`` (``20 lg(reduced / direct)`` per frequency and output
-        entry), ``max_abs_db``, ``relative_error`` (of the full solution), ``time_s``.
-    """
-    start = time.perf_counter()
-    b = np.asarray(rhs, dtype=complex).ravel()
-    db, rel = [], []
-    for i in indices:
-        omega = 2.0 * np.pi * float(result.freq_hz[i])
-        exact = factorize(operator(omega), backend=backend).solve(b)
-        approx = result.solution(int(i))
-        rel.append(float(np.linalg.norm(approx - exact) / np.linalg.norm(exact)))
-        db.append(20.0 * np.log10(np.abs(output(approx)) / np.abs(output(exact))))
-    db_arr = np.asarray(db, dtype=float)
-    return {"freq_hz": [float(result.freq_hz[i]) for i in indices],
-            "db_error": db_arr.tolist(), "max_abs_db": float(np.abs(db_arr).max()),
-            "relative_error": rel, "time_s": round(time.perf_counter() - start, 3)}
