@@ -308,7 +308,8 @@ def reduced_sweep(operator: AffineOperator, rhs: np.ndarray,
                    f"(basis {projection.size}), max indicator {indicator[worst]:.3g} at "
                    f"{freqs[worst]:.6g} Hz")
         fresh = True
-        logger.info(message)
+        # With a progress callback the caller reports the point (with its own label).
+        logger.log(logging.DEBUG if progress is not None else logging.INFO, message)
         if progress is not None:
             progress(message)
         if indicator[worst] <= tol or len(points) >= max_points:
