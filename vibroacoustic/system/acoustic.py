@@ -25,8 +25,7 @@ the boundary mass and surface-gradient matrices (``_o``: on the PML's outer sphe
 the stretched-coordinate coefficients of :meth:`AcousticModel._assemble_pml_termination`).
 With ``N = 6`` sub-layers and the termination this is ``6 + 3 N + 2 = 26`` terms, all on
 the pattern of the P2 fluid matrix: evaluating the operator at a frequency is one weighted
-sum of stored arrays (measured 0.1 s for 14 k unknowns, against 1 s to assemble and 0.5 s
-to factorise). The split is exact given the piecewise-constant ``sigma``; what the
+sum of stored arrays, no assembly (timings: ``benchmarks/README.md``). The split is exact given the piecewise-constant ``sigma``; what the
 sub-layers cost against a finer profile is measured in ``tests/test_acoustics_studies``.
 
 Every coefficient is data (:mod:`vibroacoustic.system.coefficients`): the kinds
