@@ -20,11 +20,17 @@ import logging
 import os
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gmsh
 
 from ._files import atomic_write
+
+if TYPE_CHECKING:
+    from .fluid import FluidDomain
+    from .glider import GliderGeometry
+    from .rings import RingGeometry
+    from .sizing import MeshSizing
 
 __all__ = [
     "CACHE_FORMAT",
@@ -136,10 +142,10 @@ def cached_mesh(
 
 
 def cached_glider_mesh(
-    glider: Any = None,
+    glider: GliderGeometry | None = None,
     *,
-    fluid: Any = None,
-    sizing: Any = "coarse",
+    fluid: FluidDomain | None = None,
+    sizing: str | MeshSizing = "coarse",
     cache_dir: str | os.PathLike[str] | None = None,
 ) -> Path:
     """:func:`geometry.glider_mesh.build_glider_mesh` through the cache.
@@ -164,7 +170,7 @@ def cached_glider_mesh(
 
 
 def cached_ring_mesh(
-    ring: Any,
+    ring: RingGeometry,
     *,
     mesh_size: float | None = None,
     element_order: int = 2,

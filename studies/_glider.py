@@ -17,7 +17,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, TypeAlias, cast
 
 import numpy as np
 
@@ -30,6 +30,9 @@ from vibroacoustic.materials import AIR, WATER
 from vibroacoustic.results import Panel, StudyResult
 
 from vibroacoustic.lumped.glider import LumpedGlider, lumped_glider
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = [
     "FREQ_HZ",
@@ -205,7 +208,8 @@ def _padded(result: GliderSweepResult, freq: np.ndarray, keep: np.ndarray
                              {c: spread(v) for c, v in result.power.items()}, metadata)
 
 
-GliderData = Any  #: an ``xarray.Dataset`` of :func:`vibroacoustic.models.glider_result.glider_dataset`
+#: An ``xarray.Dataset`` of :func:`vibroacoustic.models.glider_result.glider_dataset`.
+GliderData: TypeAlias = "xr.Dataset"
 
 
 def _dataset(results: GliderData | Mapping[str, GliderSweepResult]) -> GliderData:
@@ -213,8 +217,8 @@ def _dataset(results: GliderData | Mapping[str, GliderSweepResult]) -> GliderDat
     ``xarray.Dataset`` is a mapping too: tell them apart by the results' type)."""
     if isinstance(results, Mapping) and all(isinstance(r, GliderSweepResult)
                                             for r in results.values()):
-        return glider_dataset(results)
-    return results
+        return glider_dataset(cast("Mapping[str, GliderSweepResult]", results))
+    return cast("xr.Dataset", results)
 
 
 def _curves(ds: GliderData, variable: str, configurations: Sequence[str]

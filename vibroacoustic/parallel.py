@@ -59,9 +59,12 @@ import os
 import time
 import uuid
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from tqdm import tqdm
+
+if TYPE_CHECKING:
+    import distributed
 
 __all__ = ["BLAS_THREAD_VARIABLES", "TaskError", "run_tasks"]
 
@@ -240,7 +243,7 @@ def run_tasks(
     function: Callable[[Any], Any],
     tasks: Iterable[Any],
     *,
-    scheduler: Any = None,
+    scheduler: str | distributed.Client | None = None,
     n_workers: int | None = None,
     checkpoint: Any = None,
     keys: Sequence[str] | None = None,

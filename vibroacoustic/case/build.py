@@ -13,7 +13,7 @@ import logging
 import math
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -30,6 +30,9 @@ from .checks import (
 from .loads import LoadTerms, ModelParts, load_type
 from .schema import Case, CaseError
 
+if TYPE_CHECKING:
+    from skfem.mesh import Mesh
+
 __all__ = ["CaseModel", "CaseOutputs", "build_model"]
 
 logger = logging.getLogger(__name__)
@@ -45,7 +48,7 @@ class CaseOutputs:
     response surface. :attr:`names` lists the columns in that order.
     """
 
-    def __init__(self, case: Case, mesh: Any, parts: ModelParts, active: np.ndarray,
+    def __init__(self, case: Case, mesh: Mesh, parts: ModelParts, active: np.ndarray,
                  pressure_reference_pa: float) -> None:
         from ..post import SurfaceAcceleration
 

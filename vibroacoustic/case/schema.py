@@ -6,11 +6,14 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..materials import ALUMINIUM, MEDIA, RUBBER, FluidMaterial, SolidMaterial
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = [
     "CaseError",
@@ -161,7 +164,7 @@ class CaseResult:
             raise KeyError(f"column {column!r} is not in the result: it has {list(self.columns)}")
         return self.columns[column]
 
-    def to_dataset(self) -> Any:
+    def to_dataset(self) -> xr.Dataset:
         """The columns as an ``xarray.Dataset`` on the coordinate ``freq_hz`` (units and
         references as attributes, the metadata as ``metadata_json``), as written to
         ``results.nc`` (:func:`vibroacoustic.dataset.columns_dataset`)."""

@@ -87,6 +87,8 @@ from .glider_result import GliderSweepResult
 from .isolation import CONFIGURATIONS, material_map
 
 if TYPE_CHECKING:
+    import distributed
+
     from ..physics.acoustics import PMLProfile
     from ..system import AcousticModel, CoupledModel
 
@@ -359,7 +361,8 @@ class GliderSweep:
             snapshots_hz: Sequence[float] | None = None,
             snapshot_dir: str | Path | None = None, method: str = "auto",
             tol: float = 1e-3, checkpoint_dir: str | Path | None = None,
-            scheduler: Any = None, n_workers: int | None = None) -> GliderSweepResult:
+            scheduler: str | distributed.Client | None = None,
+            n_workers: int | None = None) -> GliderSweepResult:
         """Solve every configuration (or those given) at every frequency.
 
         Parameters

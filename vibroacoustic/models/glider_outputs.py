@@ -3,11 +3,14 @@ solutions and on reduced coordinates (:mod:`vibroacoustic.post.reduced`)."""
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..solve.frequency import Output
+
+if TYPE_CHECKING:
+    from ..post.acceleration import SurfaceAcceleration
 
 __all__ = ["GliderOutputs"]
 
@@ -28,7 +31,8 @@ class GliderOutputs:
         The coupled model (``None`` in vacuo: no power output).
     """
 
-    def __init__(self, n_full: int, active: np.ndarray, response: Any, coupled: Any) -> None:
+    def __init__(self, n_full: int, active: np.ndarray, response: SurfaceAcceleration,
+                 coupled: Any) -> None:
         self.n_full, self.active = n_full, active
         self.response, self.coupled = response, coupled
         self._reduced: tuple[np.ndarray, Any, Any] | None = None

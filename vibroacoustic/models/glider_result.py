@@ -5,12 +5,15 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..conventions import acceleration_level_db, insertion_loss_db, sound_power_level_db
 from .isolation import REFERENCE_CONFIGURATION
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ["GliderSweepResult", "glider_dataset"]
 
@@ -81,12 +84,12 @@ class GliderSweepResult:
         return np.asarray(insertion_loss_db(np.sqrt(np.abs(self.power[configuration])),
                                             np.sqrt(np.abs(self.power[reference]))))
 
-    def to_dataset(self) -> Any:
+    def to_dataset(self) -> xr.Dataset:
         """This result as an ``xarray.Dataset`` (see :func:`glider_dataset`)."""
         return glider_dataset({self.medium: self})
 
 
-def glider_dataset(results: Mapping[str, GliderSweepResult]) -> Any:
+def glider_dataset(results: Mapping[str, GliderSweepResult]) -> xr.Dataset:
     """Glider results of one or more media as one ``xarray.Dataset``.
 
     Coordinates ``medium``, ``configuration``, ``freq_hz`` (Hz) and ``axis`` (``x, y, z``);

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from skfem import ElementTetP2, ElementVector, FacetBasis
 
 from ..system.acoustic import robust_mapping
+
+if TYPE_CHECKING:
+    from skfem.mesh import Mesh
 
 __all__ = ["SurfaceAcceleration"]
 
@@ -27,7 +30,7 @@ class SurfaceAcceleration:
     magnitude ``(1/S) int |a| dS`` is the scalar reported as the surface's acceleration.
     """
 
-    def __init__(self, mesh: Any, facets: np.ndarray) -> None:
+    def __init__(self, mesh: Mesh, facets: np.ndarray) -> None:
         self.basis = FacetBasis(mesh, ElementVector(ElementTetP2()), facets=facets,
                                 intorder=4, mapping=robust_mapping(mesh))
         self.area = float(np.sum(self.basis.dx))

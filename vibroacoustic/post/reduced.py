@@ -16,13 +16,16 @@ no ``n``-sized vector:
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from skfem import FacetBasis
 
 from ..system.acoustic import robust_mapping
 from .acceleration import SurfaceAcceleration
+
+if TYPE_CHECKING:
+    from ..system.coupled import CoupledModel
 
 __all__ = ["ReducedSurfaceAcceleration", "ReducedWetSurfacePower"]
 
@@ -68,7 +71,7 @@ class ReducedWetSurfacePower:
         The reduced basis in the joint ``[u; p]`` numbering.
     """
 
-    def __init__(self, model: Any, basis: np.ndarray) -> None:
+    def __init__(self, model: CoupledModel, basis: np.ndarray) -> None:
         u_rows, p_rows = model.split(np.asarray(basis))
         ub = model.wet_surface_basis()
         pb = FacetBasis(model.structure.mesh, model.acoustic.element, facets=model.wet_facets,

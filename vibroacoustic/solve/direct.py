@@ -27,13 +27,16 @@ import re
 import time
 from abc import ABC, abstractmethod
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:
+    from .._types import MatrixLike
 
 __all__ = [
     "BACKENDS",
@@ -264,7 +267,7 @@ _CLASSES = {"mumps": MumpsFactorization, "superlu": SuperLUFactorization}
 _DEFAULT_OPTIONS = {"mumps": MUMPS_OPTIONS, "superlu": SUPERLU_OPTIONS}
 
 
-def factorize(matrix: Any, backend: str = "auto", **options: Any) -> Factorization:
+def factorize(matrix: MatrixLike, backend: str = "auto", **options: Any) -> Factorization:
     """Factorise a square sparse matrix once, for many solves.
 
     Parameters

@@ -91,7 +91,7 @@ class Method(Protocol):
         ...
 
 
-def resolve_method(method: Any, problem: FrequencyProblem, n_frequencies: int) -> Method:
+def resolve_method(method: str | Method, problem: FrequencyProblem, n_frequencies: int) -> Method:
     """The method object for ``method`` (``"auto"``, ``"direct"``, ``"reduced"`` or an
     object with ``kind`` and ``run``)."""
     if isinstance(method, str):
@@ -123,7 +123,7 @@ def _check_keep(keep: Sequence[int] | None, n_f: int) -> tuple[int, ...]:
     return tuple(sorted(set(out)))
 
 
-def sweep(problem: FrequencyProblem, frequencies_hz: ArrayLike, method: Any = "auto", *,
+def sweep(problem: FrequencyProblem, frequencies_hz: ArrayLike, method: str | Method = "auto", *,
           store: Store = None, executor: Executor | None = None,
           keep_solutions: Sequence[int] | None = None, progress: bool = False) -> SweepResult:
     """Solve ``problem`` at every frequency and evaluate its outputs.
@@ -183,7 +183,7 @@ def _sweep_task(index: int, *, problems: Sequence[FrequencyProblem], stores: Seq
 
 
 def sweep_many(problems: Sequence[FrequencyProblem], frequencies_hz: ArrayLike,
-               method: Any = "auto", *, stores: Sequence[Store] | None = None,
+               method: str | Method = "auto", *, stores: Sequence[Store] | None = None,
                executor: Executor | None = None, keep_solutions: Sequence[int] | None = None,
                progress: bool = False) -> tuple[list[SweepResult], dict[str, Any] | None]:
     """:func:`sweep` of several problems at the same frequencies.

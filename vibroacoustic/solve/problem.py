@@ -12,7 +12,7 @@ import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -21,6 +21,9 @@ from .. import _validate as check
 from ..checkpoint import CheckpointStore
 from ..system import AffineLoad
 from ..system.affine import AffineOperator
+
+if TYPE_CHECKING:
+    import distributed
 
 __all__ = [
     "Checkpoints",
@@ -283,7 +286,7 @@ class Executor:
         Worker processes of the local cluster.
     """
 
-    scheduler: Any = None
+    scheduler: str | distributed.Client | None = None
     n_workers: int | None = None
 
     def run(self, function: Callable[[Any], Any], tasks: Sequence[Any], *, keys: Sequence[str],

@@ -30,7 +30,7 @@ import os
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -39,6 +39,9 @@ from .. import _validate as check
 from ..system.affine import AffineOperator
 from .frequency import Direct, Executor, FrequencyProblem, sweep
 from .methods import MAX_DEFAULT_CHUNKS
+
+if TYPE_CHECKING:
+    import distributed
 
 __all__ = ["DirectSweepResult", "MAX_DEFAULT_CHUNKS", "direct_sweep"]
 
@@ -96,7 +99,7 @@ def direct_sweep(
     backend: str = "auto",
     solver_options: Mapping[str, Any] | None = None,
     chunks: int | None = None,
-    scheduler: Any = None,
+    scheduler: str | distributed.Client | None = None,
     n_workers: int | None = None,
     checkpoint_dir: str | os.PathLike[str] | None = None,
     progress: bool = True,

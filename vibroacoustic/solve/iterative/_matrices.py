@@ -2,15 +2,18 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.sparse as sp
 
+if TYPE_CHECKING:
+    from ..._types import MatrixLike
+
 __all__ = ["as_square", "check_same_shape", "sparse_bytes"]
 
 
-def as_square(matrix: Any, name: str = "matrix") -> sp.csr_matrix:
+def as_square(matrix: MatrixLike, name: str = "matrix") -> sp.csr_matrix:
     """``matrix`` as a square, non-empty, finite CSR matrix with a float or complex dtype.
 
     Raises
@@ -31,7 +34,7 @@ def as_square(matrix: Any, name: str = "matrix") -> sp.csr_matrix:
     return a
 
 
-def check_same_shape(name: str, matrix: Any, shape: tuple[int, int]) -> sp.csr_matrix:
+def check_same_shape(name: str, matrix: MatrixLike, shape: tuple[int, int]) -> sp.csr_matrix:
     """:func:`as_square` of ``matrix``, which must have ``shape`` (that of ``matrix``)."""
     m = as_square(matrix, name)
     if m.shape != shape:
@@ -39,7 +42,7 @@ def check_same_shape(name: str, matrix: Any, shape: tuple[int, int]) -> sp.csr_m
     return m
 
 
-def sparse_bytes(m: Any) -> int:
+def sparse_bytes(m: MatrixLike | None) -> int:
     """Bytes of the ``data``, ``indices`` and ``indptr`` arrays of a sparse matrix (0 for
     None)."""
     if m is None:

@@ -12,13 +12,16 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.sparse as sp
 
 from ... import _validate as check
 from ..memory import available_memory_bytes
+
+if TYPE_CHECKING:
+    from ..._types import MatrixLike
 
 __all__ = [
     "DIRECT_MEMORY_FRACTION",
@@ -114,7 +117,7 @@ class SolverChoice:
     reason: str
 
 
-def choose_solver(matrix: Any, *, memory_bytes: int | None = None,
+def choose_solver(matrix: MatrixLike, *, memory_bytes: int | None = None,
                   fraction: float = DIRECT_MEMORY_FRACTION) -> SolverChoice:
     """Pick the direct (MUMPS) or the iterative path for ``matrix`` by memory.
 
@@ -142,7 +145,7 @@ def choose_solver(matrix: Any, *, memory_bytes: int | None = None,
     if len(shape) != 2 or shape[0] != shape[1] or shape[0] == 0:
         raise ValueError(f"matrix.shape={shape} is not allowed: must be square and non-empty")
     n = int(shape[0])
-    nnz = int(matrix.nnz) if sp.issparse(matrix) else int(np.count_nonzero(matrix))
+    nnz = int(np.count_nonzero(matrix)) if isinstance(matrix, np.ndarray) else int(matrix.nnz)
     nnz = max(nnz, 1)
     if memory_bytes is None:
         budget = available_memory_bytes()

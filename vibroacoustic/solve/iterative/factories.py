@@ -20,7 +20,7 @@ This is the only module of the iterative path that knows the system models.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -31,6 +31,10 @@ from ...system import MINUS_OMEGA_SQUARED, CoupledModel, StructuralModel
 from ._matrices import check_same_shape
 from .preconditioners import BlockTriangularPreconditioner, Preconditioner
 from .shifted import coupled_block_preconditioner, elasticity_preconditioner
+
+if TYPE_CHECKING:
+    from ..._types import MatrixLike
+    from ...materials import SolidMaterial
 
 __all__ = ["coupled_preconditioner", "structure_preconditioner"]
 
@@ -93,9 +97,10 @@ def _structure_arrays(model: StructuralModel, materials: Mapping | None, act: np
 
 
 def structure_preconditioner(model: StructuralModel, omega: float, *,
-                             materials: Any = None, active: ArrayLike | None = None,
-                             matrix: Any = None, shift: complex = -1.0, real: bool = True,
-                             **options: Any) -> Preconditioner:
+                             materials: Mapping[str, SolidMaterial] | None = None,
+                             active: ArrayLike | None = None,
+                             matrix: MatrixLike | None = None, shift: complex = -1.0,
+                             real: bool = True, **options: Any) -> Preconditioner:
     r""":func:`~.shifted.elasticity_preconditioner` for a
     :class:`~vibroacoustic.system.structure.StructuralModel`.
 
@@ -132,8 +137,9 @@ def structure_preconditioner(model: StructuralModel, omega: float, *,
                                      **_structure_arrays(model, materials, act), **options)
 
 
-def coupled_preconditioner(model: CoupledModel, omega: float, *, materials: Any = None,
-                           active: ArrayLike | None = None, matrix: Any = None,
+def coupled_preconditioner(model: CoupledModel, omega: float, *,
+                           materials: Mapping[str, SolidMaterial] | None = None,
+                           active: ArrayLike | None = None, matrix: MatrixLike | None = None,
                            structure_shift: complex = -1.0, fluid_shift: complex = 1 - 0.5j,
                            real: bool = True, structure_options: dict | None = None,
                            fluid_options: dict | None = None

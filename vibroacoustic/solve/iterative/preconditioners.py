@@ -19,7 +19,7 @@ The shifted operators these are built on for elasticity and Helmholtz are in
 from __future__ import annotations
 
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -27,6 +27,9 @@ import scipy.sparse.linalg as spla
 from numpy.typing import ArrayLike
 
 from ._matrices import as_square, sparse_bytes
+
+if TYPE_CHECKING:
+    from ..._types import MatrixLike
 
 __all__ = [
     "AMGPreconditioner",
@@ -124,7 +127,7 @@ class AMGPreconditioner(Preconditioner):
 
     kind = "amg-sa"
 
-    def __init__(self, matrix: Any, *, near_null_space: ArrayLike | None = None,
+    def __init__(self, matrix: MatrixLike, *, near_null_space: ArrayLike | None = None,
                  blocksize: int = 1, real: bool = False, symmetry: str = "symmetric",
                  cycle: str = "V", **options: Any) -> None:
         import pyamg
@@ -211,7 +214,7 @@ class SparseLUPreconditioner(Preconditioner):
 
     kind = "sparse-lu"
 
-    def __init__(self, matrix: Any) -> None:
+    def __init__(self, matrix: MatrixLike) -> None:
         a = as_square(matrix)
         super().__init__(a.shape)
         start = time.perf_counter()
@@ -250,7 +253,7 @@ class BlockTriangularPreconditioner(Preconditioner):
 
     kind = "block-triangular"
 
-    def __init__(self, matrix: Any, split: int, first: Preconditioner,
+    def __init__(self, matrix: MatrixLike, split: int, first: Preconditioner,
                  second: Preconditioner, *, lower: bool = True) -> None:
         a = as_square(matrix)
         n = a.shape[0]

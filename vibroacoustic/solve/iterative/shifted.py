@@ -35,7 +35,7 @@ from __future__ import annotations
 import logging
 import math
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -49,6 +49,9 @@ from .preconditioners import (
     Preconditioner,
     SparseLUPreconditioner,
 )
+
+if TYPE_CHECKING:
+    from ..._types import MatrixLike
 
 __all__ = [
     "ELASTICITY_AMG_OPTIONS",
@@ -93,11 +96,13 @@ def _shift_value(name: str, shift: Any) -> complex:
 
 
 
-def elasticity_preconditioner(matrix: Any, *, mass: Any = None, omega: float = 0.0,
-                              shift: complex = -1.0, near_null_space: ArrayLike | None = None,
+def elasticity_preconditioner(matrix: MatrixLike, *, mass: MatrixLike | None = None,
+                              omega: float = 0.0, shift: complex = -1.0,
+                              near_null_space: ArrayLike | None = None,
                               blocksize: int | None = None, real: bool = True,
                               n_displacement: int | None = None,
-                              pressure_schur: Any = None, **options: Any) -> Preconditioner:
+                              pressure_schur: MatrixLike | None = None, **options: Any
+                              ) -> Preconditioner:
     r"""Smoothed-aggregation AMG for a (possibly mixed) elastodynamic matrix.
 
     On the displacement block the hierarchy is built on
@@ -197,7 +202,7 @@ def elasticity_preconditioner(matrix: Any, *, mass: Any = None, omega: float = 0
     return block
 
 
-def shifted_laplacian_preconditioner(matrix: Any, mass: Any, omega: float, *,
+def shifted_laplacian_preconditioner(matrix: MatrixLike, mass: MatrixLike, omega: float, *,
                                      shift: complex = 1 - 0.5j, **options: Any
                                      ) -> AMGPreconditioner:
     r"""Complex smoothed-aggregation AMG on the shifted Laplacian of a Helmholtz operator.
@@ -236,11 +241,11 @@ def shifted_laplacian_preconditioner(matrix: Any, mass: Any, omega: float, *,
     return amg
 
 
-def coupled_block_preconditioner(matrix: Any, split: int, omega: float, *,
-                                 structure_mass: Any, fluid_mass: Any,
+def coupled_block_preconditioner(matrix: MatrixLike, split: int, omega: float, *,
+                                 structure_mass: MatrixLike, fluid_mass: MatrixLike,
                                  near_null_space: ArrayLike | None = None,
                                  n_displacement: int | None = None,
-                                 pressure_schur: Any = None,
+                                 pressure_schur: MatrixLike | None = None,
                                  structure_shift: complex = -1.0,
                                  fluid_shift: complex = 1 - 0.5j, real: bool = True,
                                  structure_options: dict | None = None,

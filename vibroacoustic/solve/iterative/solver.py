@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy
@@ -27,6 +27,9 @@ from ... import _validate as check
 from ._matrices import as_square
 from .krylov import METHODS, fgmres, gmres
 from .preconditioners import Preconditioner
+
+if TYPE_CHECKING:
+    from ..._types import MatrixLike
 
 __all__ = ["IterativeSolver"]
 
@@ -85,7 +88,7 @@ class IterativeSolver:
 
     backend = "iterative"
 
-    def __init__(self, matrix: Any, *, preconditioner: Preconditioner | None,
+    def __init__(self, matrix: MatrixLike, *, preconditioner: Preconditioner | None,
                  tol: float = 1e-10, restart: int = 200, maxiter: int = 2000,
                  method: str = "fgmres") -> None:
         a = as_square(matrix)
