@@ -1,4 +1,8 @@
-"""Solvers: direct sparse factorisation and direct frequency sweeps (parallel, checkpointed)."""
+"""Solvers: direct sparse factorisation, and the sweep engine that solves a frequency
+problem at many frequencies (direct or reduced-order, checkpointed, in parallel).
+
+The engine's entry point is :func:`vibroacoustic.solve.frequency.sweep` (the name
+``vibroacoustic.solve.sweep`` is the module of :func:`direct_sweep`)."""
 
 from .direct import (
     BACKENDS,
@@ -8,6 +12,16 @@ from .direct import (
     available_backends,
     default_backend,
     factorize,
+)
+from .frequency import (
+    Checkpoints,
+    Direct,
+    Executor,
+    FrequencyProblem,
+    Output,
+    Reduced,
+    SweepResult,
+    sweep_many,
 )
 from .harmonic import HarmonicProblem, HarmonicSolution
 from .sweep import DirectSweepResult, direct_sweep
@@ -20,6 +34,14 @@ __all__ = [
     "available_backends",
     "default_backend",
     "factorize",
+    "Checkpoints",
+    "Direct",
+    "Executor",
+    "FrequencyProblem",
+    "Output",
+    "Reduced",
+    "SweepResult",
+    "sweep_many",
     "HarmonicProblem",
     "HarmonicSolution",
     "DirectSweepResult",
