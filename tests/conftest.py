@@ -10,17 +10,9 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-from vibroacoustic.parallel import BLAS_THREAD_VARIABLES  # noqa: E402
+from vibroacoustic.parallel import BLAS_THREAD_VARIABLES, restore_environment  # noqa: E402
 
 _SESSION_START = {name: os.environ.get(name) for name in BLAS_THREAD_VARIABLES}
-
-
-def _put_back() -> None:
-    for name, value in _SESSION_START.items():
-        if value is None:
-            os.environ.pop(name, None)
-        else:
-            os.environ[name] = value
 
 
 @pytest.fixture(autouse=True)
@@ -30,6 +22,6 @@ def _blas_environment_kept() -> Iterator[None]:
     as a user's would, also at a module fixture's teardown); a subprocess started by a
     later test would then run BLAS on one thread and differ in the last bits from this
     process. Every test starts and ends with the session's values."""
-    _put_back()
+    restore_environment(_SESSION_START)
     yield
-    _put_back()
+    restore_environment(_SESSION_START)

@@ -66,7 +66,7 @@ from tqdm import tqdm
 if TYPE_CHECKING:
     import distributed
 
-__all__ = ["BLAS_THREAD_VARIABLES", "TaskError", "run_tasks"]
+__all__ = ["BLAS_THREAD_VARIABLES", "TaskError", "restore_environment", "run_tasks"]
 
 logger = logging.getLogger(__name__)
 
@@ -227,11 +227,18 @@ def _environment_kept(names: Sequence[str]) -> Iterator[None]:
     try:
         yield
     finally:
-        for name, value in before.items():
-            if value is None:
-                os.environ.pop(name, None)
-            else:
-                os.environ[name] = value
+        restore_environment(before)
+
+
+def restore_environment(values: Mapping[str, str | None]) -> None:
+    """Set each variable of ``values`` in this process's environment (remove it where the
+    value is ``None``): e.g. the BLAS thread variables saved before starting a cluster of
+    one's own, which distributed overwrites in the starting process."""
+    for name, value in values.items():
+        if value is None:
+            os.environ.pop(name, None)
+        else:
+            os.environ[name] = value
 
 
 def _fail(err: BaseException, index: int, key: str) -> TaskError:

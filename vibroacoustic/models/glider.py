@@ -56,7 +56,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -84,7 +84,7 @@ from ..solve.memory import available_memory_bytes
 from ..system.affine import AffineOperator
 from .glider_outputs import GliderOutputs
 from .glider_result import GliderSweepResult
-from .isolation import CONFIGURATIONS, material_map
+from .isolation import CONFIGURATIONS, check_configurations, material_map
 
 if TYPE_CHECKING:
     import distributed
@@ -104,28 +104,6 @@ RESOLVED_EDGE_QUANTILE = 0.9
 #: Bytes kept per frequency and configuration (|a|, the complex vector, the power, the
 #: timings), with headroom for the metadata lists written from them.
 _BYTES_PER_RESULT = 256
-
-
-def _configurations(names_: Iterable[str]) -> tuple[str, ...]:
-    out = (names_,) if isinstance(names_, str) else tuple(names_)
-    if not out:
-        raise ValueError("configuration_names=() is not allowed: give at least one of "
-                         f"{list(CONFIGURATIONS)}")
-    for name in out:
-        if name not in CONFIGURATIONS:
-            raise ValueError(f"configuration={name!r} is not allowed: must be one of "
-                             f"{list(CONFIGURATIONS)}")
-    if len(set(out)) != len(out):
-        raise ValueError(f"configuration_names={list(out)!r} is not allowed: a name is repeated")
-    return out
-
-
-def _frequencies(frequencies_hz: Any) -> np.ndarray:
-    arr = np.atleast_1d(np.asarray(frequencies_hz, dtype=float))
-    if arr.ndim != 1 or arr.size == 0:
-        raise ValueError(f"frequencies_hz={frequencies_hz!r} is not allowed: give a non-empty "
-                         "1-D list of frequencies > 0 Hz")
-    return check.positive_array("frequencies_hz", arr)
 
 
 class GliderSweep:
@@ -175,7 +153,7 @@ class GliderSweep:
         from ..system import StructuralModel
 
         start = time.perf_counter()
-        self.configurations = _configurations(configuration_names)
+        self.configurations = check_configurations(configuration_names)
         if medium not in MEDIA:
             raise ValueError(f"medium={medium!r} is not allowed: must be one of {list(MEDIA)}")
         self.medium = medium
@@ -403,9 +381,9 @@ class GliderSweep:
         GliderSweepResult
             ``metadata["snapshots"]`` lists the files written.
         """
-        freqs = _frequencies(frequencies_hz)
+        freqs = check.positive_array("frequencies_hz", frequencies_hz)
         chosen = self.configurations if configurations is None else \
-            _configurations(configurations)
+            check_configurations(configurations)
         missing = [c for c in chosen if c not in self.configurations]
         if missing:
             raise ValueError(f"configuration(s) {missing} are not in this sweep: it has "

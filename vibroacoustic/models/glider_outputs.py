@@ -3,6 +3,7 @@ solutions and on reduced coordinates (:mod:`vibroacoustic.post.reduced`)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -36,6 +37,7 @@ class GliderOutputs:
         self.n_full, self.active = n_full, active
         self.response, self.coupled = response, coupled
         self._reduced: tuple[np.ndarray, Any, Any] | None = None
+        self._last: tuple[np.ndarray, float, tuple[np.ndarray, float]] | None = None
 
     def full(self, x: np.ndarray) -> np.ndarray:
         out = np.zeros((self.n_full,) + x.shape[1:], dtype=complex)
@@ -43,7 +45,24 @@ class GliderOutputs:
         return out
 
     def acceleration(self, x: np.ndarray, omega: float) -> tuple[np.ndarray, float]:
-        return self.response(self.full(x), omega)
+        """``(mean acceleration vector, mean |a|)`` of a solution ``x``."""
+        return self._once(x, omega, lambda: self.response(self.full(x), omega))
+
+    def reduced_acceleration(self, basis: np.ndarray, y: np.ndarray, omega: float
+                             ) -> tuple[np.ndarray, float]:
+        """The same from reduced coordinates ``y`` of ``basis``."""
+        return self._once(y, omega, lambda: self.reduced(basis)[0](y, omega))
+
+    def _once(self, x: np.ndarray, omega: float,
+              compute: Callable[[], tuple[np.ndarray, float]]) -> tuple[np.ndarray, float]:
+        """``compute()``, or its value for the same ``x`` (the object) and ``omega`` as the
+        last call: ``accel_vector`` and ``accel`` are two outputs of one computation."""
+        last = self._last
+        if last is not None and last[0] is x and last[1] == omega:
+            return last[2]
+        value = compute()
+        self._last = (x, omega, value)
+        return value
 
     def power(self, x: np.ndarray, omega: float) -> float:
         from ..post.power import wet_surface_power
@@ -66,10 +85,12 @@ class GliderOutputs:
     def outputs(self, rows: np.ndarray) -> dict[str, Output]:
         """``accel_vector``, ``accel`` and, with a fluid, ``power``, each reading ``rows``."""
         out = {
-            "accel_vector": Output(lambda x, w: self.acceleration(x, w)[0],
-                                   lambda v: (lambda y, w: self.reduced(v)[0](y, w)[0]), rows),
-            "accel": Output(lambda x, w: self.acceleration(x, w)[1],
-                            lambda v: (lambda y, w: self.reduced(v)[0](y, w)[1]), rows),
+            "accel_vector": Output(
+                lambda x, w: self.acceleration(x, w)[0],
+                lambda v: (lambda y, w: self.reduced_acceleration(v, y, w)[0]), rows),
+            "accel": Output(
+                lambda x, w: self.acceleration(x, w)[1],
+                lambda v: (lambda y, w: self.reduced_acceleration(v, y, w)[1]), rows),
         }
         if self.coupled is not None:
             out["power"] = Output(self.power, lambda v: self.reduced(v)[1], rows)

@@ -24,7 +24,7 @@ densities of a configuration's materials.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
 
@@ -38,6 +38,7 @@ __all__ = [
     "CONFIGURATIONS",
     "REFERENCE_CONFIGURATION",
     "PartProperties",
+    "check_configurations",
     "material_map",
     "part_properties",
 ]
@@ -80,6 +81,27 @@ class PartProperties:
     centre_of_gravity: tuple[float, float, float]
     inertia: tuple[tuple[float, float, float], ...]
     material: str
+
+
+def check_configurations(configurations: str | Iterable[str]) -> tuple[str, ...]:
+    """``configurations`` (one name or several) as a tuple of registered names.
+
+    Raises
+    ------
+    ValueError
+        No name, a name not in :data:`ISOLATION_CONFIGURATIONS`, or a name repeated.
+    """
+    out = (configurations,) if isinstance(configurations, str) else tuple(configurations)
+    if not out:
+        raise ValueError("configuration_names=() is not allowed: give at least one of "
+                         f"{list(CONFIGURATIONS)}")
+    for name in out:
+        if name not in CONFIGURATIONS:
+            raise ValueError(f"configuration={name!r} is not allowed: must be one of "
+                             f"{list(CONFIGURATIONS)}")
+    if len(set(out)) != len(out):
+        raise ValueError(f"configuration_names={list(out)!r} is not allowed: a name is repeated")
+    return out
 
 
 def _check_configuration(configuration: str) -> tuple[str, ...]:

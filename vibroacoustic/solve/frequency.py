@@ -153,11 +153,7 @@ def sweep(problem: FrequencyProblem, frequencies_hz: ArrayLike, method: str | Me
     if not isinstance(problem, FrequencyProblem):
         raise ValueError(f"problem of type {type(problem).__name__} is not allowed: must be a "
                          "FrequencyProblem")
-    freqs = np.atleast_1d(np.asarray(frequencies_hz, dtype=float))
-    if freqs.ndim != 1 or freqs.size == 0:
-        raise ValueError(f"frequencies_hz={frequencies_hz!r} is not allowed: give a non-empty "
-                         "1-D list of frequencies > 0 Hz")
-    freqs = check.positive_array("frequencies_hz", freqs)
+    freqs = check.positive_array("frequencies_hz", frequencies_hz)
     if executor is not None and not isinstance(executor, Executor):
         raise ValueError(f"executor of type {type(executor).__name__} is not allowed: must be "
                          "an Executor or None")

@@ -290,19 +290,23 @@ class Reduced:
 
 def _reduced_outputs(problem: FrequencyProblem, basis: np.ndarray, coords: np.ndarray,
                      freqs: np.ndarray) -> dict[str, np.ndarray]:
-    """Every output at every frequency from the reduced coordinates ``y`` (``x = V y``)."""
+    """Every output at every frequency from the reduced coordinates ``y`` (``x = V y``);
+    all outputs of one frequency see the same ``y`` (so a model may share work between
+    them)."""
     outputs = problem.outputs
-    omegas = [float(angular_frequency(float(f))) for f in freqs]
-    if not isinstance(outputs, Mapping):
-        rows = [problem.evaluate(basis @ coords[:, i], w) for i, w in enumerate(omegas)]
-        return {k: np.stack([r[k] for r in rows]) for k in rows[0]}
-    result = {}
-    for name, output in outputs.items():
-        evaluate = _reduced_evaluator(output, basis)
-        values = [_numeric_outputs({name: evaluate(coords[:, i], w)}, w)[name]
-                  for i, w in enumerate(omegas)]
-        result[name] = np.stack(values)
-    return result
+    if isinstance(outputs, Mapping):
+        evaluators = {name: _reduced_evaluator(o, basis) for name, o in outputs.items()}
+
+        def evaluate(y: np.ndarray, omega: float) -> dict[str, np.ndarray]:
+            return _numeric_outputs({name: e(y, omega) for name, e in evaluators.items()},
+                                    omega)
+    else:
+        def evaluate(y: np.ndarray, omega: float) -> dict[str, np.ndarray]:
+            return problem.evaluate(basis @ y, omega)
+
+    rows = [evaluate(coords[:, i], float(angular_frequency(float(f))))
+            for i, f in enumerate(freqs)]
+    return {k: np.stack([r[k] for r in rows]) for k in rows[0]}
 
 
 def _reduced_evaluator(output: Output, basis: np.ndarray

@@ -33,6 +33,7 @@ __all__ = [
     "OutputFunction",
     "Store",
     "SweepResult",
+    "check_load",
     "open_store",
 ]
 
@@ -99,7 +100,7 @@ class FrequencyProblem:
         if operator.shape != (n, n):
             raise ValueError(f"operator.shape={operator.shape} is not allowed: must be square")
         self.operator = operator
-        self.load = _check_load(load, n)
+        self.load = check_load(load, n)
         if outputs is None:
             outputs = _solution_output
         if isinstance(outputs, Mapping):
@@ -164,20 +165,22 @@ class FrequencyProblem:
         return f"FrequencyProblem({self.name!r}, n={self.n}, outputs={names})"
 
 
-def _check_load(load: Any, n: int) -> np.ndarray | AffineLoad:
+def check_load(load: Any, n: int, name: str = "load") -> np.ndarray | AffineLoad:
+    """``load`` as a right-hand side of ``n`` unknowns: an :class:`AffineLoad` or a finite
+    numeric array of shape ``(n,)`` or ``(n, k)``; the message names it ``name``."""
     if isinstance(load, AffineLoad):
         if load.shape[0] != n or len(load.shape) not in (1, 2):
-            raise ValueError(f"load.shape={load.shape} is not allowed: must be ({n},) or "
+            raise ValueError(f"{name}.shape={load.shape} is not allowed: must be ({n},) or "
                              f"({n}, k) for an operator of {n} unknowns")
         return load
     b = np.asarray(load)
     if b.dtype.kind not in "biufc":
-        raise ValueError(f"load of dtype {b.dtype} is not allowed: must be numeric")
+        raise ValueError(f"{name} of dtype {b.dtype} is not allowed: must be numeric")
     if b.ndim not in (1, 2) or b.shape[0] != n:
-        raise ValueError(f"load.shape={b.shape} is not allowed: must be ({n},) or ({n}, k) "
+        raise ValueError(f"{name}.shape={b.shape} is not allowed: must be ({n},) or ({n}, k) "
                          f"for an operator of {n} unknowns")
     if not np.all(np.isfinite(b)):
-        raise ValueError("load has NaN or infinite entries: not allowed")
+        raise ValueError(f"{name} has NaN or infinite entries: not allowed")
     return b
 
 

@@ -38,6 +38,7 @@ from numpy.typing import ArrayLike
 from .. import _validate as check
 from ..system.affine import AffineOperator
 from .frequency import Direct, Executor, FrequencyProblem, sweep
+from .problem import check_load
 from .methods import MAX_DEFAULT_CHUNKS
 
 if TYPE_CHECKING:
@@ -169,7 +170,7 @@ def direct_sweep(
                          "a vibroacoustic.system.affine.AffineOperator")
     if operator.shape[0] != operator.shape[1]:
         raise ValueError(f"operator.shape={operator.shape} is not allowed: must be square")
-    b = _check_rhs(rhs, operator)
+    b = check_load(np.asarray(rhs), operator.shape[0], "rhs")
     freqs = check.positive_array("frequencies_hz", frequencies_hz)
     if outputs is not None and not callable(outputs):
         raise ValueError(f"outputs={outputs!r} is not allowed: must be a callable "
@@ -198,16 +199,3 @@ def direct_sweep(
                              solve_time_s=result.timings["solve_time_s"],
                              frequency_time_s=result.timings["frequency_time_s"],
                              metadata=metadata)
-
-
-def _check_rhs(rhs: ArrayLike, operator: AffineOperator) -> np.ndarray:
-    b = np.asarray(rhs)
-    n = operator.shape[0]
-    if b.dtype.kind not in "biufc":
-        raise ValueError(f"rhs of dtype {b.dtype} is not allowed: must be numeric")
-    if b.ndim not in (1, 2) or b.shape[0] != n:
-        raise ValueError(f"rhs.shape={b.shape} is not allowed: must be ({n},) or ({n}, k) "
-                         f"for an operator of shape {operator.shape}")
-    if not np.all(np.isfinite(b)):
-        raise ValueError("rhs has NaN or infinite entries: not allowed")
-    return b
