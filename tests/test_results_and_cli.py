@@ -248,6 +248,10 @@ def test_glider_study_writes_named_columns(tmp_path, monkeypatch):
             columns["two_stage_water"], rtol=1e-9)
         assert ds["insertion_loss_db"].attrs["units"] == "dB"
         assert ds["wing_accel_vector"].dims[-1] == "complex"
+        # what the numbers hold for: Table 1's materials have no loss factor
+        assert ds.attrs["damping"] == "undamped (every loss factor 0)"
+        assert ds.attrs["drive"] == "harmonic force [1.0, 0.0, 0.0] N on 'drive'"
+        assert "vacuum: " in ds.attrs["mesh"] and "water: " in ds.attrs["mesh"]
 
 
 @pytest.mark.parametrize("flags, expected", [([], "fields"), (["--no-fields"], None)])

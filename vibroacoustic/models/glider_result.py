@@ -169,4 +169,26 @@ def glider_dataset(results: Mapping[str, GliderSweepResult]) -> xr.Dataset:
     coords = {"medium": media, "configuration": configurations,
               "freq_hz": ("freq_hz", freq, {"units": "Hz", "long_name": "frequency"}),
               "axis": ["x", "y", "z"]}
-    return xr.Dataset(data, coords=coords)
+    return xr.Dataset(data, coords=coords, attrs=_validity(results))
+
+
+def _validity(results: Mapping[str, GliderSweepResult]) -> dict[str, str]:
+    """What the numbers hold for, from the sweeps' own metadata: the drive, the damping
+    (the materials' loss factors) and the mesh of each medium."""
+    attrs: dict[str, str] = {}
+    parameters = [r.metadata.get("parameters", {}) for r in results.values()]
+    forces = {str(p.get("force_n")) for p in parameters if "force_n" in p}
+    if len(forces) == 1:
+        surface = parameters[0].get("load_surface", "")
+        attrs["drive"] = f"harmonic force {forces.pop()} N on {surface!r}"
+    losses = {(c, v, m.get("loss_factor", 0.0)) for p in parameters
+              for c, mats in p.get("materials", {}).items() for v, m in mats.items()}
+    if losses:
+        damped = sorted({f"{v} {eta:g}" for _, v, eta in losses if eta > 0})
+        attrs["damping"] = ("undamped (every loss factor 0)" if not damped
+                            else "structural loss factors: " + ", ".join(damped))
+    meshes = {m: r.metadata["mesh"]["file"] for m, r in results.items()
+              if "file" in r.metadata.get("mesh", {})}
+    if meshes:
+        attrs["mesh"] = "; ".join(f"{m}: {f}" for m, f in meshes.items())
+    return attrs
