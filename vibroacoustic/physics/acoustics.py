@@ -28,7 +28,8 @@ Boundaries:
       i\omega \frac{1}{c}\oint p q\,dS + \frac{1}{R}\oint p q\,dS
       + \frac{R}{2(1 + i\omega R/c)} \oint \nabla_\Gamma p\cdot\nabla_\Gamma q\,dS .
 
-  First order keeps the first two. BGT1 annihilates the ``1/r`` term of the multipole
+  First order keeps the first two; the plane-wave condition (order 0, ``d_n p = -ik p``)
+  keeps only the first, exact for a plane wave leaving along the normal. BGT1 annihilates the ``1/r`` term of the multipole
   expansion (exact for a monopole), BGT2 also the ``1/r^2`` term (exact for the dipole
   too), see :func:`bayliss_turkel_residual`.
 

@@ -128,7 +128,8 @@ class AcousticModel:
     absorbing_boundary : str, optional
         Surface group carrying the Bayliss-Turkel condition (a sphere about ``centre``).
     abc_order : int, optional
-        1 or 2 (default).
+        0 (plane wave, ``d_n p = -ik p``: exact for a plane wave at normal incidence, on
+        any boundary shape), 1 or 2 (Bayliss-Turkel on a sphere, default 2).
     abc_radius : float, optional
         Radius of that sphere; default the mean distance of its facet nodes from
         ``centre``.
@@ -178,8 +179,9 @@ class AcousticModel:
         if pml_termination_order not in (1, 2):
             raise ValueError(f"pml_termination_order={pml_termination_order!r} is not "
                              "allowed: 1 or 2")
-        if abc_order not in (1, 2):
-            raise ValueError(f"abc_order={abc_order!r} is not allowed: 1 or 2")
+        if isinstance(abc_order, bool) or abc_order not in (0, 1, 2):
+            raise ValueError(f"abc_order={abc_order!r} is not allowed: 0 (plane wave), 1 or "
+                             "2 (Bayliss-Turkel)")
         if isinstance(element_order, bool) or element_order not in (1, 2):
             raise ValueError(f"element_order={element_order!r} is not allowed: 1 (P1) or "
                              "2 (P2)")
@@ -286,8 +288,9 @@ class AcousticModel:
         self.abc_radius = radius
         c = self.fluid.sound_speed
         bmass = boundary_mass_form.assemble(fb)
-        terms: list[tuple[Coefficient, sp.spmatrix]] = [
-            (I_OMEGA, bmass / c), (ONE, bmass / radius)]
+        terms: list[tuple[Coefficient, sp.spmatrix]] = [(I_OMEGA, bmass / c)]
+        if order >= 1:
+            terms.append((ONE, bmass / radius))
         if order == 2:
             grad_s = surface_gradient_form.assemble(fb)
             terms.append((Coefficient("R/(2(1+i omega R/c))", kind="bgt_curvature",
