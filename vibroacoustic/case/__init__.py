@@ -33,7 +33,11 @@ parse
     TOML to :class:`Case`: :func:`parse_case`, :func:`load_case`.
 loads
     The load registry :data:`~vibroacoustic.case.loads.LOAD_TYPES`: one entry per load
-    type (its key, value, side, right-hand side and power term).
+    type (its key, group, value, side, right-hand side and power term).
+expressions
+    Loads that vary over a surface or volume: :func:`parse_expression` checks a string
+    such as ``"0.01 * cos(theta)"`` against a whitelist (no ``eval``) and
+    :class:`Expression` evaluates it at arrays of points.
 checks
     Group names against the mesh; enclosure, PML radii and touch checks on the loaded mesh.
 build
@@ -42,6 +46,7 @@ solve
     :func:`solve_case`: build, sweep, write.
 """
 
+from .expressions import Expression, parse_expression
 from .loads import LOAD_TYPES, LoadType
 from .parse import load_case, parse_case
 from .schema import (
@@ -80,4 +85,6 @@ __all__ = [
     "MEDIUM_PRESETS",
     "LOAD_TYPES",
     "LoadType",
+    "Expression",
+    "parse_expression",
 ]

@@ -23,11 +23,12 @@ from .checks import (
     check_touch,
     element_mask,
     group_references,
+    nearest_node,
     normal_from,
     pml_geometry,
     wrap,
 )
-from .loads import LoadTerms, ModelParts, load_type
+from .loads import LoadTerms, ModelParts, describe_load, load_type
 from .schema import Case, CaseError
 
 if TYPE_CHECKING:
@@ -141,6 +142,9 @@ class CaseModel:
     resolution : float or None
         P2 elements per wavelength at the highest frequency (with a fluid).
     mesh_time_s, assembly_time_s : float
+    loads : tuple of dict
+        Each load as built, for ``metadata.json`` (:func:`~vibroacoustic.case.loads.
+        describe_load`: value, centre, the node of a point force, ...).
     """
 
     case: Case
@@ -156,6 +160,7 @@ class CaseModel:
     resolution: float | None
     mesh_time_s: float
     assembly_time_s: float
+    loads: tuple[dict[str, Any], ...] = ()
 
     @property
     def kind(self) -> str:
@@ -195,8 +200,12 @@ def _check_mesh(case: Case, mesh) -> tuple[np.ndarray, np.ndarray, tuple[float, 
            else np.zeros(mesh.nelements, dtype=bool))
     for ld in case.loads:
         entry = load_type(ld)
-        check_touch(mesh, ld.surface, f"loads.{ld.surface}",
-                    solid if entry.acts_on == "structure" else fluid, entry.touches)
+        if entry.group == "surface":
+            check_touch(mesh, ld.name, f"loads.{ld.name}",
+                        solid if entry.acts_on == "structure" else fluid, entry.touches)
+        elif entry.group == "point":
+            assert ld.position is not None  # LoadType.parse: a point force has one
+            nearest_node(mesh, solid, ld.position, f"loads.{ld.name}.position")
     for i, s in enumerate(case.fixed):
         check_touch(mesh, s, f"constraints.fixed[{i}]", solid, "structural")
     for i, s in enumerate(case.outputs.responses):
@@ -273,7 +282,7 @@ def _load_terms(case: Case, parts: ModelParts) -> LoadTerms:
         except CaseError:
             raise
         except ValueError as err:
-            raise wrap(f"loads.{ld.surface}", err) from None
+            raise wrap(f"loads.{ld.name}", err) from None
     return terms
 
 
@@ -320,6 +329,7 @@ def build_model(case: Case, start: float | None = None) -> CaseModel:
     else:
         p_ref = AIR_PRESSURE_REFERENCE if case.medium.kind == "air" else WATER_PRESSURE_REFERENCE
     outputs = CaseOutputs(case, mesh, parts, active, p_ref)
+    loads = tuple(describe_load(parts, ld) for ld in case.loads)
     assembly_time = time.perf_counter() - assembly_start
 
     resolution = None
@@ -327,4 +337,4 @@ def build_model(case: Case, start: float | None = None) -> CaseModel:
         resolution = parts.acoustic.check_resolution(case.frequencies_hz,
                                                      case.solver.min_elements_per_wavelength)
     return CaseModel(case, mesh, parts, reduced, load, outputs, operator, fixed, active,
-                     pml_profile, resolution, mesh_time, assembly_time)
+                     pml_profile, resolution, mesh_time, assembly_time, loads)

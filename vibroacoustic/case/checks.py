@@ -1,7 +1,7 @@
 """Checks of a case against its mesh: group names and dimensions (before the mesh is
 loaded), then on the loaded mesh the enclosure of the structure by the fluid, the PML's
-radii and which side each surface touches. All run before anything is assembled and
-raise :class:`CaseError` naming the key path."""
+radii, which side each surface touches and the node of each point force. All run before
+anything is assembled and raise :class:`CaseError` naming the key path."""
 
 from __future__ import annotations
 
@@ -11,10 +11,12 @@ from pathlib import Path
 
 import numpy as np
 
+from .loads import load_type
 from .schema import Case, CaseError, FluidSpec, PMLSpec
 
 __all__ = ["mesh_groups", "group_references", "check_groups", "element_mask",
-           "check_enclosure", "pml_geometry", "check_touch", "normal_from", "wrap"]
+           "check_enclosure", "pml_geometry", "check_touch", "nearest_node", "normal_from",
+           "wrap"]
 
 
 def wrap(key: str, err: Exception) -> CaseError:
@@ -49,7 +51,9 @@ def group_references(case: Case) -> list[tuple[str, str, int]]:
             refs.append(("pml.outer_surface", case.pml.outer_surface, 2))
     if case.absorbing_boundary is not None:
         refs.append(("absorbing_boundary.surface", case.absorbing_boundary.surface, 2))
-    refs += [(f"loads.{ld.surface}", ld.surface, 2) for ld in case.loads]
+    dims = {"surface": 2, "volume": 3}  # a point force's table names no group
+    refs += [(f"loads.{ld.name}", ld.name, dims[group]) for ld in case.loads
+             if (group := load_type(ld).group) in dims]
     refs += [(f"constraints.fixed[{i}]", s, 2) for i, s in enumerate(case.fixed)]
     refs += [(f"outputs.responses[{i}]", s, 2) for i, s in enumerate(case.outputs.responses)]
     if case.outputs.control_surface is not None:
@@ -188,3 +192,30 @@ def check_touch(mesh, name: str, key: str, mask: np.ndarray, what: str) -> None:
     if not ok.all():
         raise CaseError(f"{key}: {int((~ok).sum())} of the {facets.size} facets of surface "
                         f"{name!r} touch no {what} element")
+
+
+def nearest_node(mesh, mask: np.ndarray, position, key: str) -> tuple[int, float, float]:
+    """The vertex of the elements ``mask`` nearest to ``position`` (m), its distance and
+    the longest edge of the elements of ``mask`` that meet at it.
+
+    Raises
+    ------
+    CaseError
+        On ``key`` if the node is farther from the position than that edge: the position
+        is not on (or in) those elements.
+    """
+    point = np.asarray(position, dtype=float).reshape(3)
+    vertices = np.unique(mesh.t[:, mask])
+    distances = np.linalg.norm(mesh.p[:, vertices] - point[:, None], axis=0)
+    i = int(np.argmin(distances))
+    node, distance = int(vertices[i]), float(distances[i])
+    around = mesh.t[:, mask & np.any(mesh.t == node, axis=0)]
+    x = mesh.p[:, around]  # (3, 4, elements)
+    edge = max(float(np.linalg.norm(x[:, a] - x[:, b], axis=0).max())
+               for a, b in ((0, 1), (1, 2), (0, 2), (0, 3), (1, 3), (2, 3)))
+    if distance > edge:
+        raise CaseError(f"{key}={[float(c) for c in point]} is not allowed: the nearest node "
+                        f"of the structure, at {[round(float(c), 6) for c in mesh.p[:, node]]}"
+                        f", is {distance:.4g} m away, farther than the longest edge of its "
+                        f"elements ({edge:.4g} m); a point force acts on the structure")
+    return node, distance, edge

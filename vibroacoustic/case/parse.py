@@ -25,7 +25,7 @@ from ..materials import (
 )
 from . import read
 from .checks import check_groups, mesh_groups
-from .loads import parse_load
+from .loads import load_type, parse_load
 from .schema import (
     MEDIUM_PRESETS,
     SOLID_PRESETS,
@@ -217,8 +217,12 @@ def _fluid_sections(data: Mapping[str, Any], medium_spec: MediumSpec, has_struct
     if abc_table is not None:
         p = "absorbing_boundary"
         read.check_keys(abc_table, p, ["surface", "order", "radius"])
-        abc = AbsorbingBoundarySpec(read.string(abc_table, "surface", p),
-                                    read.integer(abc_table, "order", p, (1, 2), default=2),
+        order = read.integer(abc_table, "order", p, (0, 1, 2), minimum=0, default=2)
+        if order == 0 and "radius" in abc_table:
+            raise CaseError(f"{p}.radius: not allowed with {p}.order = 0: the plane-wave "
+                            "condition d_n p = -ik p has no radius (orders 1 and 2, "
+                            "Bayliss-Turkel on a sphere, have)")
+        abc = AbsorbingBoundarySpec(read.string(abc_table, "surface", p), order,
                                     read.number(abc_table, "radius", p, default=None))
     return fluid, pml, abc
 
@@ -285,11 +289,18 @@ def parse_case(data: Mapping[str, Any], *, base_dir: str | Path = ".",
     has_structure = bool(materials)
     fluid, pml, abc = _fluid_sections(data, medium_spec, has_structure)
 
-    loads = [parse_load(surface, tab, has_structure, fluid)
-             for surface, tab in (read.section(data, "loads", "") or {}).items()]
+    loads = [parse_load(name, tab, has_structure, fluid)
+             for name, tab in (read.section(data, "loads", "") or {}).items()]
     if not loads:
         raise CaseError("loads: at least one load is required, e.g. [loads.drive] "
                         "force_n = [0.0, 0.0, 1.0]")
+    solids = [m.volume for m in materials]
+    for ld in loads:
+        entry = load_type(ld)
+        if entry.group == "volume" and ld.name not in solids:
+            raise CaseError(f"loads.{ld.name}.{entry.key}: a {entry.label} acts on a volume "
+                            f"group of the structure; {ld.name!r} has no [materials."
+                            f"{ld.name}] (the structure's volumes are {solids})")
 
     constraints = read.section(data, "constraints", "") or {}
     read.check_keys(constraints, "constraints", ["fixed"])

@@ -15,6 +15,8 @@ from ..materials import ALUMINIUM, DAMPED_RUBBER, MEDIA, RUBBER, FluidMaterial, 
 if TYPE_CHECKING:
     import xarray as xr
 
+    from .expressions import Expression
+
 __all__ = [
     "CaseError",
     "Case",
@@ -88,8 +90,8 @@ class PMLSpec:
 
 @dataclass(frozen=True)
 class AbsorbingBoundarySpec:
-    """``absorbing_boundary``: a Bayliss-Turkel condition on a sphere about
-    ``fluid.centre``."""
+    """``absorbing_boundary``: the plane-wave condition (``order = 0``, any surface) or a
+    Bayliss-Turkel condition (1, 2) on a sphere about ``fluid.centre``."""
 
     surface: str
     order: int = 2
@@ -98,14 +100,47 @@ class AbsorbingBoundarySpec:
 
 @dataclass(frozen=True)
 class LoadSpec:
-    """``loads.<surface>``: one load of a type of the registry
-    :data:`vibroacoustic.case.loads.LOAD_TYPES`; ``kind`` is the type's name (``"force"``,
-    ``"pressure"``, ``"normal_velocity"``, ...), ``value`` its amplitude (a number or a
-    3-vector)."""
+    """``loads.<name>``: one load of a type of the registry
+    :data:`vibroacoustic.case.loads.LOAD_TYPES`.
 
-    surface: str
+    Attributes
+    ----------
+    name : str
+        The table's name: the surface group it acts on, the volume group of a body force,
+        or the label of a point force.
+    kind : str
+        The type's name (``"force"``, ``"pressure"``, ``"normal_velocity"``,
+        ``"body_force"``, ``"point_force"``, ...).
+    value : float, Expression or 3-tuple of them
+        Its amplitude: a number or a 3-vector, whose entries may be
+        :class:`~vibroacoustic.case.expressions.Expression` where the type allows them.
+    centre : 3-tuple of float
+        Centre of ``r``, ``theta``, ``phi`` in its expressions, m.
+    position : 3-tuple of float or None
+        Where a point force acts, m.
+    """
+
+    name: str
     kind: str
-    value: float | tuple[float, float, float]
+    value: float | Expression | tuple[float | Expression, float | Expression,
+                                      float | Expression]
+    centre: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    position: tuple[float, float, float] | None = None
+
+    @property
+    def surface(self) -> str:
+        """:attr:`name` (the surface group of a surface load)."""
+        return self.name
+
+    @property
+    def components(self) -> tuple[float | Expression, ...]:
+        """The value as a tuple (one entry for a scalar, three for a vector)."""
+        return self.value if isinstance(self.value, tuple) else (self.value,)
+
+    @property
+    def has_expression(self) -> bool:
+        """Whether some entry of the value is an expression (not a number)."""
+        return any(not isinstance(v, (int, float)) for v in self.components)
 
 
 @dataclass(frozen=True)

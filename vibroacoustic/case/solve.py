@@ -116,6 +116,12 @@ def _metadata(model: CaseModel, freqs: np.ndarray, solver_meta: dict[str, Any],
                       "absorption_np": pml.absorption, "power": pml.power,
                       "sublayers": pml.sublayers,
                       "frequency_shift_rad_s": pml.frequency_shift},
+                  "absorbing_boundary": None if case.absorbing_boundary is None else {
+                      "surface": case.absorbing_boundary.surface,
+                      "order": case.absorbing_boundary.order,
+                      "radius_m": None if acoustic is None or case.absorbing_boundary.order == 0
+                      else acoustic.abc_radius},
+                  "loads": list(model.loads),
                   "affine_terms": list(model.full_operator.labels),
                   "assembly_time_s": round(model.assembly_time_s, 4)},
         "dofs": {"structure": 0 if parts.structure is None else int(parts.structure.dofs.size),
