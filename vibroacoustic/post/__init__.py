@@ -1,4 +1,5 @@
-"""Outputs: radiated sound power, pressure at field points and far away, VTU fields."""
+"""Outputs: radiated sound power (and its compact-body estimate at low frequency), pressure
+at field points and far away, VTU fields."""
 
 from .acceleration import SurfaceAcceleration
 from .field import (
@@ -9,16 +10,32 @@ from .field import (
     pressure_at,
     sound_pressure_level_db,
 )
+from .low_frequency import (
+    COMPACT_KA,
+    CompactBody,
+    LowFrequencyPower,
+    compact_body,
+    dipole_power,
+    low_frequency_power,
+    monopole_power,
+)
 from .power import closed_surface_power, prescribed_velocity_power, wet_surface_power
 from .vtu import write_vtu
 
 __all__ = [
     "SurfaceAcceleration",
     "AIR_PRESSURE_REFERENCE",
+    "COMPACT_KA",
+    "CompactBody",
+    "LowFrequencyPower",
     "WATER_PRESSURE_REFERENCE",
     "closed_surface_power",
+    "compact_body",
+    "dipole_power",
     "far_field_pattern",
     "kirchhoff_pressure",
+    "low_frequency_power",
+    "monopole_power",
     "prescribed_velocity_power",
     "pressure_at",
     "sound_pressure_level_db",
