@@ -297,8 +297,9 @@ def test_glider_compact_body_is_consistent(glider, medium):
     * the potential-flow added mass along the axis, ``M_a,xx = 4.72 kg`` in water
       (0.160 rho V; 0.78 and 1.29 rho V across), against the coupled FE's apparent mass
       ``Re F / (i omega U_m) - m`` at 10 Hz (drive x, ``U_m`` the centre-of-mass
-      velocity): measured 4.70 kg, 2 % allowed (the rigid-body mass ``m`` itself is from
-      the FE mass matrix);
+      velocity): measured 4.706 kg (-0.4 %), 1 % allowed (the FE pressure's reactive
+      part, where the PML's error is 2e-4 to 1e-3 of it: docs/glider_findings.md,
+      section 3; the rigid-body mass ``m`` is the FE mass matrix's);
     * the exterior condition: the fluid alone (to 0.81 m) instead of fluid and PML (to
       1.06 m) changes ``M_a`` by 9e-4, ``phi = 0`` at 1.06 m by -1.7 % (x) and -0.8 %
       (z): 0.3 % and 3 % allowed;
@@ -322,7 +323,7 @@ def test_glider_compact_body_is_consistent(glider, medium):
         mass = float(t @ (sweep.structure.mass(sweep.materials["none"]) @ t))
         omega = 2 * np.pi * low.frequencies_hz[0]
         apparent = float(np.real(1.0 / (1j * omega * low.momentum_velocity[0, 0, 0])))
-        assert apparent - mass == pytest.approx(body.added_mass[0, 0], rel=0.02)
+        assert apparent - mass == pytest.approx(body.added_mass[0, 0], rel=0.01)
     fluid_only = body_of(sweep.acoustic, names.WET_SURFACE, names.FLUID_PML_INTERFACE,
                          domain="fluid")
     dirichlet = body_of(sweep.acoustic, names.WET_SURFACE, names.PML_OUTER,
