@@ -1,15 +1,22 @@
-"""vibroacoustic.mesh.load_mesh: names, cell counts, tagging checks, orientation."""
+"""vibroacoustic.mesh.load_mesh: names, cell counts, tagging checks, orientation, and the
+element checks (straight-sided orientation, curved Jacobians)."""
 
 from __future__ import annotations
+
+import re
 
 import meshio
 import numpy as np
 import pytest
 from skfem import MeshTet1, MeshTet2
+from skfem.quadrature import get_quadrature
+from skfem.refdom import RefTet
 
 from geometry import names
 from geometry.rings import RingGeometry, build_ring_mesh
 from vibroacoustic.mesh import MeshTagError, load_mesh, mesh_from_meshio
+from vibroacoustic.mesh.loader import (jacobian_ratios, jacobian_sample_points,
+                                        straight_determinants)
 
 RING = RingGeometry(0.05, 0.01, 0.02)
 
@@ -89,3 +96,178 @@ def test_oriented_boundaries_are_outward(ring_files):
     mesh = load_mesh(ring_files[1])
     b = mesh.boundaries[names.RING_OUTER]
     assert hasattr(b, "ori") and np.all(b.ori == 0)
+
+
+# --- Element geometry: straight-sided orientation and curved (tetra10) Jacobians ------------
+#
+# Two tetrahedra sharing the face (v0, v1, v2): A = (v0, v1, v2, v3), the unit corner
+# tetrahedron, and B = (v0, v2, v1, v4). w = m23 - m01 = (-1/2, 1/2, 1/2) joins the midpoints
+# of A's opposite edges v0-v1 and v2-v3 (a bimedian); v4 = v2 - w puts B's edge v2-v4 along w.
+# Written as tetrahedra 0 = B (volume group "frame") and 1 = A (volume group "ring").
+
+_V = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0],
+               [0.5, 0.5, -0.5]])
+_BIMEDIAN = np.array([-0.5, 0.5, 0.5])
+_TETS = np.array([[0, 2, 1, 4], [0, 1, 2, 3]])  # B, A; both positively oriented
+_GROUPS = (("frame", [0]), ("ring", [1]))
+_VTK_EDGES = ((0, 1), (1, 2), (0, 2), (0, 3), (1, 3), (2, 3))  # meshio's tetra10 edge order
+
+
+def _quadratic(vertices: np.ndarray, tets: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict]:
+    """Vertices plus one node at the midpoint of each edge; tetra10 connectivity (meshio
+    order) and the node of each edge {a, b} (vertex numbers)."""
+    points = [*vertices]
+    node: dict[frozenset, int] = {}
+    conn = []
+    for tet in tets:
+        row = list(tet)
+        for a, b in _VTK_EDGES:
+            key = frozenset((int(tet[a]), int(tet[b])))
+            if key not in node:
+                node[key] = len(points)
+                points.append(0.5 * (vertices[tet[a]] + vertices[tet[b]]))
+            row.append(node[key])
+        conn.append(row)
+    return np.array(points), np.array(conn), node
+
+
+def _write_msh(path, points: np.ndarray, conn: np.ndarray, groups=_GROUPS):
+    """MSH 4.1 through meshio: one volume entity and physical group per named group (one
+    cell block each, so that meshio writes the element blocks with their entity); each node
+    belongs to the entity of the last element that uses it."""
+    ctype = "tetra10" if conn.shape[1] == 10 else "tetra"
+    dim_tags = np.zeros((len(points), 2), dtype=int)
+    dim_tags[:, 0] = 3
+    for tag, (_, elements) in enumerate(groups, start=1):
+        dim_tags[conn[elements].ravel(), 1] = tag
+    assert set(dim_tags[:, 1]) == set(range(1, len(groups) + 1)), "a group owns no node"
+    raw = meshio.Mesh(
+        points,
+        [(ctype, conn[elements]) for _, elements in groups],
+        cell_data={key: [np.full(len(e), tag) for tag, (_, e) in enumerate(groups, start=1)]
+                   for key in ("gmsh:physical", "gmsh:geometrical")},
+        field_data={name: np.array([tag, 3]) for tag, (name, _) in enumerate(groups, start=1)},
+        point_data={"gmsh:dim_tags": dim_tags},
+    )
+    meshio.write(path, raw, file_format="gmsh", binary=False)
+    return path
+
+
+def _pair(t: float = 0.0, quarter: float | None = None):
+    """The two-tetrahedron mesh, quadratic. ``t``: A's mid-edge nodes of v0-v1 and v2-v3
+    moved towards each other by ``t w`` each (t = 1 exchanges them). ``quarter``: the node
+    of the shared edge v0-v1 put at the fraction ``quarter`` of the way from v0 to v1."""
+    points, conn, node = _quadratic(_V, _TETS)
+    points[node[frozenset((0, 1))]] += t * _BIMEDIAN
+    points[node[frozenset((2, 3))]] -= t * _BIMEDIAN
+    if quarter is not None:
+        points[node[frozenset((0, 1))]] = _V[0] + quarter * (_V[1] - _V[0])
+    return points, conn
+
+
+def _closed_form_ratio(t: float) -> np.ndarray:
+    """det J / det J0 of (B, A) for :func:`_pair` (t): A's map is
+    x = L(xi) + 4 t w (l0 l1 - l2 l3), a rank-one change of the affine map L, so
+    det J / det J0 = 1 + 4 t w . grad(l0 l1 - l2 l3) = 1 - 2 t, the same at every point
+    (w . grad(l0 l1 - l2 l3) = -1/2 identically on the unit corner tetrahedron). In B the
+    node of v0-v1 moves along B's edge v2-v4, along which B's l0 and l1 are constant: B keeps
+    det J / det J0 = 1."""
+    return np.array([1.0, 1.0 - 2.0 * t])
+
+
+@pytest.mark.parametrize("t", [0.0, 0.25])
+def test_valid_curved_elements_are_accepted(tmp_path, t):
+    """Straight-sided (t = 0) and curved (t = 1/4: A bent, det J / det J0 = 1/2 throughout)
+    quadratic tetrahedra load, and the Jacobian ratio the check samples equals the closed
+    form of :func:`_closed_form_ratio` at its sample points and at random points (exact up
+    to rounding: the map is a polynomial evaluated exactly)."""
+    mesh = load_mesh(_write_msh(tmp_path / "pair.msh", *_pair(t)))
+    assert type(mesh) is MeshTet2
+    assert list(mesh.subdomains["frame"]) == [0] and list(mesh.subdomains["ring"]) == [1]
+    rng = np.random.default_rng(0)
+    lam = rng.dirichlet(np.ones(4), size=50).T  # random points of the reference tetrahedron
+    for xi in (jacobian_sample_points(), lam[1:]):
+        ratio = jacobian_ratios(mesh, xi)
+        np.testing.assert_allclose(ratio, np.repeat(_closed_form_ratio(t)[:, None],
+                                                    xi.shape[1], axis=1), atol=1e-12)
+
+
+@pytest.mark.parametrize("t", [0.5, 0.75, 1.0])
+def test_curved_element_inverted_everywhere_is_refused(tmp_path, t):
+    """A's vertices are unchanged, but its mid-edge nodes of the opposite edges v0-v1 and
+    v2-v3 are moved towards each other by t w: det J / det J0 = 1 - 2t at every point
+    (:func:`_closed_form_ratio`), 0 (singular: both nodes at A's centroid) for t = 1/2 and
+    -1 for t = 1, where the two nodes are simply exchanged, a connectivity slip. det J then
+    has one sign inside A, so a test for a sign change passes it, and |det J| hides it from
+    the quadrature. Refused, naming element 1, its group 'ring', the count and the remedy;
+    the neighbour B (ratio 1) is not counted."""
+    path = _write_msh(tmp_path / "pair.msh", *_pair(t))
+    with pytest.raises(MeshTagError) as err:
+        load_mesh(path)
+    msg = str(err.value)
+    assert "1 of 2 curved tetrahedra are inverted or singular" in msg
+    assert "element 1 (volume group 'ring'" in msg and "element 0" not in msg
+    assert "'ring': 1" in msg and "mid-edge nodes" in msg and "optimisation" in msg
+    low, high = map(float, re.search(r"det J / det J0 from (\S+) to (\S+)\)", msg).groups())
+    assert low == pytest.approx(1 - 2 * t, abs=1e-9) and high == pytest.approx(low, abs=1e-9)
+
+
+@pytest.mark.parametrize("quarter", [0.2, 0.25])
+def test_curved_jacobian_changing_sign_inside_is_refused(tmp_path, quarter):
+    """The node of the shared edge v0-v1 at the fraction q of the way from v0: in both
+    tetrahedra x = L(xi) + 4 (q - 1/2) l0 l1 (v1 - v0), so det J / det J0 =
+    1 + (4q - 2)(l0 - l1): 4q - 1 at v0 and 3 - 4q at v1. For q = 0.2 det J is negative near
+    v0 only (where l0 - l1 > 1/(2 - 4q) = 0.83), which the order-4 quadrature points (l0 - l1
+    at most 0.71) miss and the vertex samples catch; q = 1/4 (the quarter point) makes it
+    vanish at v0. Both elements are affected and counted."""
+    points, conn = _pair(quarter=quarter)
+    order4 = get_quadrature(RefTet, 4)[0]
+    assert jacobian_ratios(MeshTet2(points.T, conn.T), order4).min() > 0.0
+    with pytest.raises(MeshTagError) as err:
+        load_mesh(_write_msh(tmp_path / "pair.msh", points, conn))
+    msg = str(err.value)
+    assert "2 of 2 curved tetrahedra" in msg
+    assert "element 0 (volume group 'frame'" in msg and "element 1 (volume group 'ring'" in msg
+    assert f"from {4 * quarter - 1:.3g}" in msg
+
+
+def test_linear_mesh_is_unaffected(tmp_path):
+    """A straight-sided (tetra) mesh has det J = det J0 and is only checked for orientation:
+    the linear mesh on the vertices of the refused curved meshes above loads (only their
+    mid-edge nodes were wrong), with det J0 = 1/2 (B) and 1 (A)."""
+    mesh = load_mesh(_write_msh(tmp_path / "pair.msh", _V, _TETS))
+    assert type(mesh) is MeshTet1 and mesh.nelements == 2
+    np.testing.assert_allclose(straight_determinants(mesh), [0.5, 1.0])
+
+
+@pytest.mark.parametrize("case", ["mirrored", "flat"])
+def test_mirrored_or_flat_straight_tetrahedron_is_refused(tmp_path, case):
+    """det J0 of the straight-sided tetrahedron must be positive (gmsh's orientation) and not
+    vanish: B with two vertices exchanged (det J0 = -1/2) or with v4 moved into the plane of
+    the shared face (det J0 = 0) is refused, in a linear and in a quadratic mesh."""
+    tets, vertices = _TETS.copy(), _V.copy()
+    if case == "mirrored":
+        tets[0] = tets[0][[0, 2, 1, 3]]
+    else:
+        vertices[4, 2] = 0.0
+    for points, conn in ((vertices, tets), _quadratic(vertices, tets)[:2]):
+        with pytest.raises(MeshTagError) as err:
+            load_mesh(_write_msh(tmp_path / "pair.msh", points, conn))
+        msg = str(err.value)
+        assert "1 of 2 tetrahedra are mirrored or flat" in msg
+        assert "element 0 (volume group 'frame'" in msg and "positively oriented" in msg
+
+
+def test_ratio_matches_scikit_fem_mapping(ring_files):
+    """On a curved gmsh mesh the Jacobian the check samples is the one scikit-fem assembles
+    with: det J from jacobian_ratios * det J0 equals the isoparametric mapping's detDF at
+    the order-4 quadrature points (same node order), to rounding."""
+    from skfem import Basis
+    from skfem.element import ElementTetP0
+
+    mesh = load_mesh(ring_files[2])
+    basis = Basis(mesh, ElementTetP0(), intorder=4)
+    det = np.asarray(basis.mapping.detDF(basis.X))
+    ours = jacobian_ratios(mesh, basis.X) * straight_determinants(mesh)[:, None]
+    np.testing.assert_allclose(ours, det, rtol=1e-10, atol=1e-12 * np.abs(det).max())
+    assert jacobian_ratios(mesh).min() > 0.5  # gently curved ring: far from the limit
