@@ -344,17 +344,18 @@ def test_glider_compact_body_is_consistent(glider, medium):
 @pytest.mark.parametrize("medium", [
     pytest.param("water", marks=pytest.mark.xfail(strict=True, reason=(
         "the FE power of the coarse glider in water is negative at every frequency of the "
-        "grid (measured on the present PML, drives x, y, z: -3.4e-9, -5.8e-9, -6.8e-9 W at "
-        "10 Hz; -3.0e-9, -5.4e-9, -6.3e-9 W at 50 Hz; -1.7e-9, -3.9e-9, -4.9e-9 W at "
+        "grid (measured on main at 9f05e36, drives x, y, z: -3.6e-9, -6.0e-9, -7.0e-9 W at "
+        "10 Hz; -3.2e-9, -5.6e-9, -6.5e-9 W at 50 Hz; -1.9e-9, -4.2e-9, -5.1e-9 W at "
         "100 Hz) where the estimate is 1.6e-11, 1.9e-11, 1.9e-11 W (10 Hz) to 1.6e-9, "
         "2.0e-9, 2.2e-9 W (100 Hz): the near-field phase error of the one-element PML "
         "(docs/glider_findings.md, section 3; docs/low_frequency_power.md)"))),
     pytest.param("air", marks=pytest.mark.xfail(strict=True, reason=(
         "the FE power of the coarse glider in air is negative at every frequency of the "
-        "grid (measured on the present PML, drives x, y, z: -2.2e-11, -9.0e-11, -1.1e-10 W "
-        "at 10 Hz; -3.6e-12, -2.8e-11, -4.3e-11 W at 30 Hz) where the estimate is 2.1e-12, "
+        "grid (measured on main at 9f05e36, drives x, y, z: -2.3e-11, -9.4e-11, -1.2e-10 W "
+        "at 10 Hz; -4.6e-12, -3.2e-11, -4.7e-11 W at 30 Hz) where the estimate is 2.1e-12, "
         "6.9e-12, 7.8e-12 W (10 Hz) to 1.9e-11, 6.3e-11, 7.1e-11 W (30 Hz); it turns "
-        "positive at 50 Hz (ka = 0.47), 2.1-2.9 dB below the estimate "
+        "positive at 50 Hz (ka = 0.47), 2.2-3.1 dB below the estimate: the near-field "
+        "phase error of the PML "
         "(docs/low_frequency_power.md)"))),
 ])
 def test_glider_radiated_power_matches_the_compact_estimate(glider, medium):
