@@ -36,7 +36,8 @@ import numpy as np
 
 from . import _validate as check
 from . import names
-from ._gmsh import GmshError, add_physical, gmsh_session, write_msh
+from ._gmsh import (GmshError, add_physical, gmsh_session, straighten_inverted_tetrahedra,
+                    write_msh)
 
 __all__ = [
     "SHELL",
@@ -48,6 +49,7 @@ __all__ = [
     "unit_sphere_triangulation",
     "layer_radii",
     "build_sphere_mesh",
+    "build_unstructured_sphere_mesh",
 ]
 
 SHELL = "shell"
@@ -125,6 +127,7 @@ def build_sphere_mesh(
     shell_layers: int = 1,
     control_radius: float | None = None,
     fluid_grading: float = 1.0,
+    curved: bool = True,
 ) -> Path:
     """Write a layered quadratic tetrahedral mesh of a sphere in a fluid (MSH 4.1).
 
@@ -153,6 +156,10 @@ def build_sphere_mesh(
         (listed in the mesh groups; the fluid is ``fluid`` + ``fluid_inner``).
     fluid_grading : float, optional
         Thickness ratio of neighbouring fluid layers.
+    curved : bool, optional
+        ``True`` (default): mid-edge nodes on the spheres (curved faces). ``False``: at the
+        edge midpoints, so every element is straight-sided and every spherical surface a
+        polyhedron, as in meshes whose generator does not curve elements.
     """
     a = check.positive("radius", radius)
     big_r = check.positive("fluid_radius", fluid_radius)
@@ -205,6 +212,8 @@ def build_sphere_mesh(
     d = dirs[unique_edges[:, 0]] + dirs[unique_edges[:, 1]]
     d /= np.linalg.norm(d, axis=1, keepdims=True)
     mid = 0.5 * (ri[unique_edges[:, 0]] + ri[unique_edges[:, 1]])[:, None] * d
+    if not curved:
+        mid = 0.5 * (vertices[unique_edges[:, 0]] + vertices[unique_edges[:, 1]])
     nodes = np.vstack([vertices, mid])
     nv = vertices.shape[0]
     tet10 = np.hstack([all_tets, nv + inverse])
@@ -258,6 +267,101 @@ def build_sphere_mesh(
                                               conn.ravel())
             next_elem += n_tri
             add_physical(2, [k], name)
+        out = write_msh(path)
+    if not out.exists():
+        raise GmshError(f"{out} was not written")
+    return out
+
+
+def build_unstructured_sphere_mesh(
+    path: str | os.PathLike[str],
+    *,
+    radius: float,
+    fluid_radius: float,
+    pml_thickness: float,
+    size: float,
+    surface_size: float | None = None,
+    order: int = 2,
+    curved: bool = True,
+) -> Path:
+    """Write an unstructured tetrahedral mesh of a rigid sphere in a fluid and a PML shell.
+
+    gmsh's OpenCASCADE kernel builds the spheres ``a``, ``R`` and ``R + L``; gmsh's
+    Delaunay mesher fills fluid and PML with tetrahedra of edge ``size`` (``surface_size``
+    on the sphere ``a``, default ``size``), so nothing is layered: elements cross the PML
+    at any angle, as in most users' meshes.
+
+    Parameters
+    ----------
+    path : path-like
+        Output ``.msh`` file.
+    radius, fluid_radius, pml_thickness : float
+        ``a``, ``R`` and ``L``, m.
+    size : float
+        Target element edge in fluid and PML, m.
+    surface_size : float, optional
+        Edge on the sphere ``a``, m (graded to ``size`` outward).
+    order : int, optional
+        1 (``tetra``) or 2 (``tetra10``, default).
+    curved : bool, optional
+        For ``order=2``: mid-edge nodes on the spheres (default) or at the straight edges'
+        midpoints.
+
+    Groups: volumes ``fluid``, ``pml``; surfaces ``wet_surface``, ``fluid_pml_interface``,
+    ``pml_outer`` (no control surface).
+    """
+    a = check.positive("radius", radius)
+    big_r = check.positive("fluid_radius", fluid_radius)
+    if big_r <= a:
+        raise ValueError(f"fluid_radius={fluid_radius!r} is not allowed: must exceed "
+                         f"radius={radius!r}")
+    thick = check.positive("pml_thickness", pml_thickness)
+    h = check.positive("size", size)
+    h_wet = h if surface_size is None else check.positive("surface_size", surface_size)
+    if order not in (1, 2):
+        raise ValueError(f"order={order!r} is not allowed: 1 or 2")
+    with gmsh_session("unstructured_sphere"):
+        occ = gmsh.model.occ
+        balls = [occ.addSphere(0, 0, 0, rad) for rad in (a, big_r, big_r + thick)]
+        occ.fragment([(3, balls[2])], [(3, balls[0]), (3, balls[1])])
+        occ.synchronize()
+        size_of = {tag: gmsh.model.getBoundingBox(3, tag)[3] for _, tag in gmsh.model.getEntities(3)}
+        if len(size_of) != 3:
+            raise GmshError(f"sphere construction gave {len(size_of)} volumes, expected 3")
+        ball, inner, outer = sorted(size_of, key=lambda t: size_of[t])
+        occ.remove([(3, ball)])
+        occ.synchronize()
+        inner = [inner]
+        surf_r = {}
+        for dim, tag in gmsh.model.getEntities(2):
+            bb = gmsh.model.getBoundingBox(dim, tag)
+            surf_r[tag] = 0.5 * (bb[3] - bb[0])
+        def nearest(r: float) -> int:
+            return min(surf_r, key=lambda t: abs(surf_r[t] - r))
+        add_physical(3, inner, names.FLUID)
+        add_physical(3, [outer], names.PML)
+        add_physical(2, [nearest(a)], names.WET_SURFACE)
+        add_physical(2, [nearest(big_r)], names.FLUID_PML_INTERFACE)
+        add_physical(2, [nearest(big_r + thick)], names.PML_OUTER)
+        field = gmsh.model.mesh.field
+        dist = field.add("Distance")
+        field.setNumbers(dist, "SurfacesList", [nearest(a)])
+        ramp = field.add("Threshold")
+        field.setNumber(ramp, "InField", dist)
+        field.setNumber(ramp, "SizeMin", h_wet)
+        field.setNumber(ramp, "SizeMax", h)
+        field.setNumber(ramp, "DistMin", 0.0)
+        field.setNumber(ramp, "DistMax", max(big_r - a, 1e-12))
+        field.setAsBackgroundMesh(ramp)
+        gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
+        gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
+        gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
+        gmsh.model.mesh.generate(3)
+        if order == 2:
+            gmsh.option.setNumber("Mesh.SecondOrderLinear", 0 if curved else 1)
+            gmsh.model.mesh.setOrder(2)
+            if curved:
+                straighten_inverted_tetrahedra()
         out = write_msh(path)
     if not out.exists():
         raise GmshError(f"{out} was not written")

@@ -43,3 +43,19 @@ def quarter_annulus(inner, outer, height, n_radial, n_angular=None, n_axial=1) -
     r, theta, z = quad.doflocs
     return dataclasses.replace(quad, doflocs=np.vstack([r * np.cos(theta), r * np.sin(theta), z]),
                                _boundaries=ref.boundaries)
+
+
+def straighten(mesh: MeshTet2, subdomains=None) -> MeshTet2:
+    """A copy of a quadratic mesh whose mid-edge nodes sit at the edge midpoints, on every
+    edge of the elements of ``subdomains`` (all elements if ``None``): those elements become
+    straight-sided, their faces on spheres flat, as generators that do not curve elements
+    produce them. The other elements keep their curved edges, so the mesh stays conforming."""
+    elements = (np.arange(mesh.nelements) if subdomains is None
+                else np.concatenate([mesh.subdomains[n] for n in subdomains]))
+    n_edges = mesh.edges.shape[1]
+    n_vertices = mesh.doflocs.shape[1] - n_edges
+    edges = np.unique(mesh.t2e[:, elements])
+    doflocs = mesh.doflocs.copy()
+    ends = mesh.edges[:, edges]
+    doflocs[:, n_vertices + edges] = 0.5 * (mesh.doflocs[:, ends[0]] + mesh.doflocs[:, ends[1]])
+    return dataclasses.replace(mesh, doflocs=doflocs)

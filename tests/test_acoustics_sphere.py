@@ -345,10 +345,10 @@ def test_vtu_output_round_trip(water_pml, tmp_path):
 # --- affine form and bad input ---------------------------------------------------------
 
 def test_operator_is_affine_in_frequency(water_pml):
-    """The PML operator is a fixed sum f_j(omega) A_j: 6 + 3 x 6 sub-layers + 2
-    termination terms = 26 terms; evaluating it twice gives the same matrix."""
+    """The PML operator is a fixed sum f_j(omega) A_j: 6 + 3 per interpolation node of the
+    radial factor + 2 termination terms; evaluating it twice gives the same matrix."""
     op = water_pml.operator()
-    assert len(op.coefficients) == 4 + 2 + 3 * 6 + 2
+    assert len(op.coefficients) == 4 + 2 + 3 * water_pml.pml_stretch.nodes.size + 2
     a1, a2 = op(1234.0), op(1234.0)
     assert abs(a1 - a2).max() == 0.0
 
@@ -371,7 +371,7 @@ def test_bad_input(pml_mesh, tmp_path):
     with pytest.warns(UserWarning, match="elements per wavelength"):
         model.check_resolution([2000.0, 50000.0])
     assert model.check_resolution([2000.0]) > 5.0
-    with pytest.raises(ValueError, match="sub-layer"):
+    with pytest.raises(ValueError, match="PML elements span r = 0.2 .. 0.3 m"):
         pml_model(pml_mesh, WATER, fluid_radius=0.15)
     with pytest.raises(ValueError, match="convention"):
         dataclasses.replace(PMLProfile(R, L, WATER.sound_speed), convention="exp(iwt)")

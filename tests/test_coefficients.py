@@ -2,7 +2,8 @@
 
 The reference for every coefficient kind is the lambda the package used before the
 coefficients became data, written out here as it was (``h = pml.stretch_frequency``,
-``alpha = pml.alpha``, ``sigma_j`` the NumPy scalars of ``pml.sublayer_sigma``). They must
+``alpha = pml.alpha``, ``sigma_j`` the NumPy scalars of ``pml.sublayer_sigma`` or the
+interpolation nodes ``q_k`` of the radial factor). They must
 agree bit for bit (compared as IEEE bit patterns, signed zeros included) at real and
 complex ``omega`` of Python and NumPy types: the direct solve passes real ``omega``, the
 reduced sweep samples the coefficients on circles in the complex plane
@@ -64,22 +65,23 @@ def _assert_bit_identical(new, old, what):
         assert _outcome(new, w) == _outcome(old, w), f"{what} at omega={w!r}"
 
 
-def _old_pml_lambdas(pml):
+def _old_pml_lambdas(pml, nodes):
     """``(name, f)`` of the PML and its outer Bayliss-Turkel condition as the package built
-    them with lambdas (the 4 volume terms, 3 per sub-layer, then the 2 termination terms)."""
+    them with lambdas (the 4 volume terms, 3 per interpolation node ``q_k`` of the radial
+    factor, then the 2 termination terms)."""
     alpha = pml.alpha
     h = pml.stretch_frequency
     out = [("alpha/omega^", lambda w: alpha / h(w)),
            ("-omega^2 alpha/omega^", lambda w: -w * w * alpha / h(w)),
            ("-omega^2 alpha^2/omega^^2", lambda w: -w * w * alpha ** 2 / h(w) ** 2),
            ("-omega^2 alpha^3/omega^^3", lambda w: -w * w * alpha ** 3 / h(w) ** 3)]
-    for j, sj in enumerate(pml.sublayer_sigma):
-        out += [(f"omega^/(omega^+alpha sigma_{j})",
-                 lambda w, s=sj: h(w) / (h(w) + alpha * s)),
-                (f"2 alpha/(omega^+alpha sigma_{j})",
-                 lambda w, s=sj: 2 * alpha / (h(w) + alpha * s)),
-                (f"alpha^2/(omega^(omega^+alpha sigma_{j}))",
-                 lambda w, s=sj: alpha * alpha / (h(w) * (h(w) + alpha * s)))]
+    for j, sj in enumerate(nodes):
+        out += [(f"omega^/(omega^+alpha q_{j})",
+                 lambda w, s=float(sj): h(w) / (h(w) + alpha * s)),
+                (f"2 alpha/(omega^+alpha q_{j})",
+                 lambda w, s=float(sj): 2 * alpha / (h(w) + alpha * s)),
+                (f"alpha^2/(omega^(omega^+alpha q_{j}))",
+                 lambda w, s=float(sj): alpha * alpha / (h(w) * (h(w) + alpha * s)))]
     r_out = pml.inner_radius + pml.thickness
     tau = float(pml.integrated_sigma(r_out)) / r_out
     a, c = pml.alpha, pml.sound_speed
@@ -127,7 +129,7 @@ def test_pml_coefficients_equal_the_old_lambdas_bit_for_bit(pml):
     tau = float(pml.integrated_sigma(r_out)) / r_out
     new += [make(n, k, pml, tau, pml.sound_speed, r_out)
             for n, k in (("bgt", "pml_bgt_mass"), ("bgt2", "pml_bgt_curvature"))]
-    old = _old_pml_lambdas(pml)
+    old = _old_pml_lambdas(pml, pml.sublayer_sigma)
     assert len(new) == len(old)
     for coefficient, (name, reference) in zip(new, old):
         assert coefficient.is_data
@@ -166,7 +168,7 @@ def test_every_coefficient_a_model_builds_is_data_and_equals_the_old_one(sphere_
     op = model.operator()
     assert all(c.is_data for c in op.coefficients)
     old = [("1", lambda omega: 1.0), ("-omega^2", lambda omega: -omega * omega)]
-    old += _old_pml_lambdas(model.pml)
+    old += _old_pml_lambdas(model.pml, model.pml_stretch.nodes)
     assert op.labels == tuple(name for name, _ in old)
     for coefficient, (name, reference) in zip(op.coefficients, old):
         _assert_bit_identical(coefficient, reference, name)
@@ -180,14 +182,15 @@ def test_every_coefficient_a_model_builds_is_data_and_equals_the_old_one(sphere_
 
 
 def test_model_fingerprints_follow_the_pml_parameters(sphere_meshes):
-    """Two models assembled alike fingerprint alike; a frequency shift changes only the
-    coefficients (the matrices are bit for bit the same) and the fingerprint sees it."""
+    """Two models assembled alike fingerprint alike; a frequency shift changes the
+    coefficients and the radial factor's interpolation (its variable is scaled by
+    ``omega_s``), not the other matrices (bit for bit the same), and the fingerprint sees it."""
     first = _pml_model(sphere_meshes["pml"]).operator()
     again = _pml_model(sphere_meshes["pml"]).operator()
     assert again.coefficients == first.coefficients
     assert fingerprint(again) == fingerprint(first)
     shifted = _pml_model(sphere_meshes["pml"], frequency_shift=1234.5).operator()
-    assert all((a != b).nnz == 0 for a, b in zip(shifted.matrices, first.matrices))
+    assert all((a != b).nnz == 0 for a, b in zip(shifted.matrices[:6], first.matrices[:6]))
     assert fingerprint(shifted) != fingerprint(first)
 
 

@@ -218,7 +218,7 @@ def test_radiated_power_positive_where_resolved(water):
     assert result.insertion_loss_db("two_stage")[i] < \
         result.insertion_loss_db("single_stage")[i] < 0
     assert result.metadata["dofs"]["fluid"] > 0
-    assert result.metadata["parameters"]["pml"]["sublayers"] == 1
+    assert result.metadata["parameters"]["pml"]["sublayers"] is None  # continuous profile
 
 
 def test_fluid_resolution_is_judged_on_the_longest_fluid_element(water):

@@ -211,7 +211,7 @@ def _fluid_sections(data: Mapping[str, Any], medium_spec: MediumSpec, has_struct
             read.string(pml_table, "outer_surface", p, default=None),
             read.number(pml_table, "absorption", p, default=4.0),
             read.number(pml_table, "power", p, "non_negative", default=2.0),
-            read.integer(pml_table, "sublayers", p, default=4),
+            read.integer(pml_table, "sublayers", p, default=None),
             read.number(pml_table, "frequency_shift", p, "non_negative", default=None))
     abc_table = read.section(data, "absorbing_boundary", "")
     if abc_table is not None:

@@ -84,7 +84,7 @@ class PMLSpec:
     outer_surface: str | None = None
     absorption: float = 4.0
     power: float = 2.0
-    sublayers: int = 4
+    sublayers: int | None = None
     frequency_shift: float | None = None
 
 

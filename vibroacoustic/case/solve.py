@@ -115,7 +115,9 @@ def _metadata(model: CaseModel, freqs: np.ndarray, solver_meta: dict[str, Any],
                       "thickness_m": pml.thickness,
                       "absorption_np": pml.absorption, "power": pml.power,
                       "sublayers": pml.sublayers,
-                      "frequency_shift_rad_s": pml.frequency_shift},
+                      "frequency_shift_rad_s": pml.frequency_shift,
+                      "stretch_nodes": None if acoustic is None or acoustic.pml_stretch is None
+                      else int(acoustic.pml_stretch.nodes.size)},
                   "absorbing_boundary": None if case.absorbing_boundary is None else {
                       "surface": case.absorbing_boundary.surface,
                       "order": case.absorbing_boundary.order,

@@ -56,9 +56,8 @@ edge. :attr:`GliderSweep.resolved_frequency_hz` is the fluid's rule (the studies
 fluid's curves above it), :attr:`GliderSweep.valid_up_to_hz` the lowest of all rules (the
 studies mark the band above it on every plot); both are in the metadata.
 
-PML: piecewise constant in ``sublayers`` radial sub-layers; each PML element gets the
-``sigma`` of the sub-layer holding its centroid radius (exact on structured layers,
-approximate on the glider's unstructured PML).
+PML: the coordinate map of :mod:`vibroacoustic.physics.acoustics` with the continuous
+profile, exact on the glider's unstructured (and, on ``coarse``, straight-sided) layer.
 """
 
 from __future__ import annotations
@@ -169,7 +168,7 @@ class GliderSweep:
     pml_absorption : float, optional
         One-way PML attenuation, nepers (default 4).
     pml_sublayers : int, optional
-        PML sub-layers of constant ``sigma`` (default the sizing's ``pml_layers``).
+        Sub-layers of constant ``sigma`` instead of the continuous profile (default).
     backend : str, optional
         Solver back-end (``auto``, ``mumps``, ``superlu``).
     cache_dir : path-like, optional
@@ -272,10 +271,9 @@ class GliderSweep:
                 abs(r.max() - radius - thickness) > 0.05 * thickness:
             raise RuntimeError(f"the mesh's PML spans r = {r.min():.4g} .. {r.max():.4g} m, "
                                f"expected {radius:.4g} .. {radius + thickness:.4g} m")
-        n_sub = self.sizing.pml_layers if sublayers is None else sublayers
         fluid = self.fluid_domain.material
         self.pml = PMLProfile(radius, thickness, fluid.sound_speed, absorption=absorption,
-                              sublayers=int(n_sub))
+                              sublayers=None if sublayers is None else int(sublayers))
         self.centre = tuple(float(c) for c in centre)
         if not isinstance(fluid, FluidMaterial):
             raise ValueError(f"fluid_domain.material={fluid!r} is not allowed: the acoustic "
@@ -576,8 +574,9 @@ class GliderSweep:
                     "thickness_m": self.pml.thickness, "absorption_np": self.pml.absorption,
                     "power": self.pml.power, "sublayers": self.pml.sublayers,
                     "frequency_shift_rad_s": self.pml.frequency_shift,
-                    "sigma_assignment": "per element by centroid radius (approximate on "
-                                        "the unstructured glider PML)"}),
+                    "stretch_nodes": (None if self.acoustic is None
+                                      or self.acoustic.pml_stretch is None
+                                      else int(self.acoustic.pml_stretch.nodes.size))}),
             },
             "mesh_resolution": self.mesh_resolution().as_dict(),
             "mesh": {"file": str(self.mesh_file), "cell_type": type(mesh).__name__,

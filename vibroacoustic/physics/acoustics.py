@@ -64,19 +64,50 @@ monopole and dipole that reach it). With ``omega_s = 2 c / R`` the same mesh giv
 0.002 dB for the monopole at 100 Hz; every ``1 / omega`` in the stretch is then
 ``1 / (omega - i omega_s)``.
 
-Affine split (the frequency sweep needs ``A(omega) = sum_j f_j(omega) A_j``). The
-tangential and mass terms are polynomials in ``1 / omega`` whatever ``sigma(r)`` is:
-``s`` gives 2 matrices, ``s s~^2`` gives 4 (``1, sigma + 2 tau, 2 sigma tau + tau^2,
-sigma tau^2``). Only ``1 / s`` in the radial term is not; with ``sigma`` constant,
-``sigma_j``, in each of ``N`` sub-layers, ``s~^2 / s = omega / (omega - i sigma_j)
-(1 - i tau / omega)^2`` gives 3 matrices per sub-layer. The profile is
-``sigma(r) = sigma_max ((r - R) / L)^m`` (``m = 2`` default, ``sigma_max = (m + 1)
-absorption c / L``) averaged over each sub-layer, which keeps ``\int sigma`` at every
-sub-layer boundary exact; ``tau`` is the exact integral of the piecewise-constant
-``sigma``, so the stretch is a genuine (continuous ``r~``) coordinate change, still
-reflectionless before discretisation. The stretch is evaluated at the element-wise linear
-interpolant ``r_h`` of the nodal radii (see ``DESIGN.md``: the true radius of a
-quadrature point on flat-faced thin layers gave -5.6 dB at 100 Hz).
+One coordinate map on any mesh of the layer. The layer is described by the element-wise
+linear interpolant ``rho`` of the nodal radii (continuous; exactly ``R`` on the fluid/PML
+interface and ``R + L`` on the outer wall whenever their vertices lie on those spheres,
+whatever the elements between are: straight-sided or curved, layered or unstructured), and
+the map is
+
+.. math::
+
+    \tilde x = x + \beta\,\Sigma(\rho)\,e_r,\qquad \beta = \frac{\alpha}{\hat w},\quad
+    \Sigma(\rho) = \int_R^\rho \sigma\,d\rho',\quad e_r = \frac{x - x_0}{|x - x_0|},
+
+identity on the fluid side and continuous across every element face. Its Jacobian, at each
+quadrature point, is ``J = I + beta (Sigma / r P + sigma e_r g^T)`` with ``g = grad rho``
+(constant per straight-sided element) and ``P = I - e_r e_r^T``; in the frame ``(t_1, t_2,
+e_r)`` it is lower triangular, so with ``tau = Sigma / r``, ``q = sigma g . e_r`` and ``g_t =
+P g``
+
+.. math::
+
+    \det J = (1 + \beta\tau)^2 (1 + \beta q),\qquad
+    \Lambda = \det J\,J^{-1}J^{-T} = (1 + \beta q) P
+      - \beta\sigma\,(g_t e_r^T + e_r g_t^T)
+      + \frac{(1 + \beta\tau)^2 + \beta^2\sigma^2|g_t|^2}{1 + \beta q}\,e_r e_r^T ,
+
+and the layer's weak form is ``int Lambda grad p . grad q dV - omega^2 / c^2 int det J p q
+dV``. Where ``rho = r`` (``g = e_r``) this is the textbook tensor ``s P + (s~^2 / s) e_r
+e_r^T``, ``det J = s s~^2``. Evaluating the textbook tensor at ``rho`` instead (``e_r`` and
+``rho`` do not describe one map on flat faces) reflects: -0.2 dB (monopole, 600 Hz), -3.1 dB
+(dipole, 150 Hz) and negative power on unstructured layers (``DESIGN.md``).
+
+Affine split (the frequency sweep needs ``A(omega) = sum_j f_j(omega) A_j``). Everything is
+a polynomial in ``beta`` except ``1 / (1 + beta q)`` with ``q`` varying inside the
+elements. That one factor is interpolated in ``q`` (:class:`StretchInterpolant`):
+``1 / (1 + beta q) = sum_k L_k(q) / (1 + beta q_k)`` with Lagrange polynomials ``L_k`` at
+Chebyshev nodes in ``u = log(1 + q / z_0)``, ``z_0 = |1 / beta|_min`` (``omega_s``), where
+the factor is analytic in a strip ``|Im u| < pi / 2`` for every frequency; the number of
+nodes is raised until the interpolation error, over all frequencies ``omega >= 0`` and all
+``q`` of the layer, is below :attr:`PMLProfile.stretch_tolerance` (default ``1e-6``). Each
+node gives three matrices with the coefficients ``[1, 2 beta, beta^2] / (1 + beta q_k)``.
+The determinant gives four (``1, 2 tau + q, tau^2 + 2 q tau, q tau^2``), the tangential and
+cross terms two (``1``, ``beta``). The profile is continuous, ``sigma = sigma_max ((rho -
+R) / L)^m`` (``m = 2`` default, ``sigma_max = (m + 1) absorption c / L``), or piecewise
+constant in ``sublayers`` (then ``sigma_j`` is the profile's mean over sub-layer ``j`` and
+``Sigma`` stays its exact integral).
 """
 
 from __future__ import annotations
@@ -101,6 +132,9 @@ __all__ = [
     "boundary_source_form",
     "pml_stretch",
     "PMLProfile",
+    "PMLMapWeights",
+    "StretchInterpolant",
+    "radial_cross_form",
     "bayliss_turkel_residual",
 ]
 
@@ -131,6 +165,15 @@ def tangential_stiffness_form(p, q, w):
     e = w.rhat
     gp, gq = grad(p), grad(q)
     return w.weight * (dot(gp, gq) - dot(e, gp) * dot(e, gq))
+
+
+@BilinearForm
+def radial_cross_form(p, q, w):
+    """``int [(v . grad p)(rhat . grad q) + (rhat . grad p)(v . grad q)] dV`` for a vector
+    field ``w.v`` (3, elements, points) and the unit radial vector ``w.rhat``."""
+    e, v = w.rhat, w.v
+    gp, gq = grad(p), grad(q)
+    return dot(v, gp) * dot(e, gq) + dot(e, gp) * dot(v, gq)
 
 
 @BilinearForm
@@ -177,7 +220,7 @@ def _alpha(convention: str) -> complex:
 
 @dataclass(frozen=True)
 class PMLProfile:
-    """Absorption profile of a spherical PML ``R <= r <= R + L``.
+    """Absorption profile of a spherical PML ``R <= rho <= R + L``.
 
     Parameters
     ----------
@@ -191,10 +234,12 @@ class PMLProfile:
         One-way attenuation ``\\int sigma dr / c`` through the layer, nepers (default 4:
         a wave reflected by the rigid outer wall returns ``exp(-8) = 3e-4`` of itself).
     power : float, optional
-        ``m`` in ``sigma = sigma_max ((r - R) / L)^m`` (default 2: graded).
+        ``m`` in ``sigma = sigma_max ((rho - R) / L)^m`` (default 2: graded).
     sublayers : int, optional
-        Sub-layers of constant ``sigma`` (default 4; the sphere meshes put one element
-        layer in each).
+        ``None`` (default): the continuous profile. An integer ``N``: ``sigma`` constant in
+        each of ``N`` sub-layers (the profile's mean there), as earlier versions assembled
+        it; the map stays exact, but on meshes whose elements do not follow the sub-layers
+        ``sigma`` jumps inside elements.
     convention : str, optional
         ``"exp(+iwt)"`` (the package's, default) or ``"exp(-iwt)"`` (the wrong sign here:
         for the tests that show it amplifies).
@@ -207,6 +252,10 @@ class PMLProfile:
         no resolution for; above it, ``s = 1 - i sigma / omega`` as before. On the
         sphere tests ``2 c / R`` was best (dipole at 100 Hz: 0 -> negative power,
         3000 rad/s -> -4 dB at 200 Hz, ``2c/R`` = 15000 rad/s -> -0.35 dB at 100 Hz).
+    stretch_tolerance : float, optional
+        Largest error allowed in the interpolated factor ``1 / (1 + beta q)`` of the
+        radial term, over all frequencies (default ``1e-6``: on the sphere tests ``1e-4``
+        and ``1e-8`` gave the same powers to 1e-4 dB; see :class:`StretchInterpolant`).
     """
 
     inner_radius: float
@@ -214,9 +263,10 @@ class PMLProfile:
     sound_speed: float
     absorption: float = 4.0
     power: float = 2.0
-    sublayers: int = 4
+    sublayers: int | None = None
     convention: str = "exp(+iwt)"
     frequency_shift: float | None = None
+    stretch_tolerance: float = 1e-6
 
     def __post_init__(self) -> None:
         if self.frequency_shift is None:
@@ -228,10 +278,16 @@ class PMLProfile:
         check.positive("sound_speed", self.sound_speed)
         check.positive("absorption", self.absorption)
         check.non_negative("power", self.power)
-        if int(self.sublayers) != self.sublayers or self.sublayers < 1:
-            raise ValueError(f"sublayers={self.sublayers!r} is not allowed: an integer >= 1")
+        if self.sublayers is not None and (isinstance(self.sublayers, bool)
+                                           or int(self.sublayers) != self.sublayers
+                                           or self.sublayers < 1):
+            raise ValueError(f"sublayers={self.sublayers!r} is not allowed: None (a "
+                             "continuous profile) or an integer >= 1")
         _alpha(self.convention)
         check.non_negative("frequency_shift", self.frequency_shift)
+        tol = check.positive("stretch_tolerance", self.stretch_tolerance)
+        if tol >= 0.1:
+            raise ValueError(f"stretch_tolerance={tol!r} is not allowed: must be < 0.1")
 
     def stretch_frequency(self, omega: float) -> complex:
         """``omega^ = omega + alpha omega_s`` in ``s = 1 + alpha sigma / omega^``."""
@@ -253,22 +309,33 @@ class PMLProfile:
         xi = np.clip((np.asarray(r) - self.inner_radius) / self.thickness, 0.0, 1.0)
         return self.sigma_max * xi ** self.power
 
+    def sigma(self, rho: np.ndarray) -> np.ndarray:
+        """``sigma(rho)`` of this profile (continuous or piecewise constant), 1/s; 0 for
+        ``rho <= R``, the outer value beyond ``R + L``."""
+        if self.sublayers is None:
+            return self.sigma_continuous(rho)
+        return self.sublayer_sigma[self.sublayer_of(rho)] * (np.asarray(rho) > self.inner_radius)
+
     @property
     def sublayer_edges(self) -> np.ndarray:
-        """The ``N + 1`` radii bounding the sub-layers, m."""
-        return self.inner_radius + self.thickness * np.linspace(0.0, 1.0, self.sublayers + 1)
+        """The ``N + 1`` radii bounding the sub-layers, m (``N = 1`` for the continuous
+        profile)."""
+        n = self.sublayers or 1
+        return self.inner_radius + self.thickness * np.linspace(0.0, 1.0, n + 1)
 
     @property
     def sublayer_sigma(self) -> np.ndarray:
         """``sigma_j``: the mean of the continuous profile over sub-layer ``j``, 1/s."""
-        xi = np.linspace(0.0, 1.0, self.sublayers + 1)
+        n = self.sublayers or 1
+        xi = np.linspace(0.0, 1.0, n + 1)
         integral = self.sigma_max * xi ** (self.power + 1.0) / (self.power + 1.0)
-        return np.diff(integral) * self.sublayers
+        return np.diff(integral) * n
 
     def sublayer_of(self, r: np.ndarray) -> np.ndarray:
         """Sub-layer index of radius ``r`` (clipped to ``0 .. N - 1``)."""
+        n = self.sublayers or 1
         xi = (np.asarray(r) - self.inner_radius) / self.thickness
-        return np.clip(np.floor(xi * self.sublayers).astype(int), 0, self.sublayers - 1)
+        return np.clip(np.floor(xi * n).astype(int), 0, n - 1)
 
     @overload
     def integrated_sigma(self, r: float) -> float: ...
@@ -277,19 +344,157 @@ class PMLProfile:
     def integrated_sigma(self, r: np.ndarray) -> np.ndarray: ...
 
     def integrated_sigma(self, r: float | np.ndarray) -> float | np.ndarray:
-        """``\\int_R^r sigma dr'`` of the piecewise-constant profile, 1/s * m (a NumPy
-        scalar for a scalar ``r``)."""
+        """``Sigma(r) = \\int_R^r sigma dr'`` of this profile, 1/s * m (a NumPy scalar for
+        a scalar ``r``; clipped to ``R .. R + L``)."""
+        rr = np.clip(np.asarray(r, dtype=float), self.inner_radius,
+                     self.inner_radius + self.thickness)
+        if self.sublayers is None:
+            xi = (rr - self.inner_radius) / self.thickness
+            return self.sigma_max * self.thickness * xi ** (self.power + 1.0) / (self.power + 1.0)
         edges = self.sublayer_edges
         sig = self.sublayer_sigma
         cum = np.concatenate([[0.0], np.cumsum(sig * np.diff(edges))])
-        rr = np.clip(np.asarray(r, dtype=float), edges[0], edges[-1])
         j = np.clip(np.searchsorted(edges, rr, side="right") - 1, 0, self.sublayers - 1)
         return cum[j] + sig[j] * (rr - edges[j])
 
     def attenuation_nepers(self) -> float:
-        """One-way ``\\int sigma dr / c`` of the piecewise-constant profile (= absorption)."""
+        """One-way ``\\int sigma dr / c`` of the profile (= absorption)."""
         return float(self.integrated_sigma(self.inner_radius + self.thickness)
                      / self.sound_speed)
+
+    @property
+    def stretch_scale(self) -> float:
+        """``z_0 = min |1 / beta|`` over the frequencies the radial factor is interpolated
+        for: ``omega_s`` (all ``omega >= 0``), or, without a frequency shift, ``c / R``
+        (``kR >= 1``; below it the unshifted layer is a poor absorber anyway, see the
+        module docstring, and the interpolation error grows)."""
+        assert self.frequency_shift is not None
+        if self.frequency_shift > 0:
+            return self.frequency_shift
+        return self.sound_speed / self.inner_radius
+
+    def map_weights(self, x: np.ndarray, rho: np.ndarray, grad_rho: np.ndarray
+                    ) -> PMLMapWeights:
+        """The real fields of the map ``x~ = x + beta Sigma(rho) e_r`` at points ``x``.
+
+        Parameters
+        ----------
+        x : ndarray (3, ...)
+            Points relative to the centre, m.
+        rho, grad_rho : ndarray (...) and (3, ...)
+            The layer coordinate (m) and its gradient at those points.
+        """
+        r = np.linalg.norm(x, axis=0)
+        if np.any(r <= 0.0):
+            raise ValueError("a PML quadrature point lies at the PML's centre")
+        rhat = x / r
+        sig = self.sigma(rho)
+        tau = self.integrated_sigma(rho) / r
+        g_r = np.sum(grad_rho * rhat, axis=0)
+        g_t = grad_rho - g_r * rhat
+        return PMLMapWeights(rhat=rhat, tau=tau, q=sig * g_r, cross=sig * g_t,
+                             radial2=tau ** 2 + sig ** 2 * np.sum(g_t * g_t, axis=0))
+
+
+@dataclass(frozen=True)
+class PMLMapWeights:
+    """Real fields of the PML map at quadrature points (see the module docstring).
+
+    Attributes
+    ----------
+    rhat : ndarray (3, ...)
+        ``e_r``.
+    tau : ndarray
+        ``Sigma(rho) / r``, 1/s.
+    q : ndarray
+        ``sigma (grad rho . e_r)``, 1/s: ``det J = (1 + beta tau)^2 (1 + beta q)``.
+    cross : ndarray (3, ...)
+        ``sigma P grad rho``, 1/s (zero where ``rho = r``).
+    radial2 : ndarray
+        ``tau^2 + sigma^2 |P grad rho|^2``, 1/s^2: the ``beta^2`` part of the radial
+        numerator.
+    """
+
+    rhat: np.ndarray
+    tau: np.ndarray
+    q: np.ndarray
+    cross: np.ndarray
+    radial2: np.ndarray
+
+
+@dataclass(frozen=True)
+class StretchInterpolant:
+    r"""``1 / (1 + beta q) ~= sum_k L_k(q) / (1 + beta q_k)`` for ``q`` in ``[q_min, q_max]``.
+
+    ``beta = 1 / z``, ``z = omega_s + i omega`` (``omega >= 0``, or ``omega >= z_0`` when
+    ``omega_s = 0``). With ``u = log(1 + q / z_0)``, ``z_0 = min |z|``, the factor ``z / (z +
+    q)`` is singular only where ``1 + q / z_0 = 1 - z / z_0``, at ``Im u = -pi / 2`` (shifted)
+    or within ``[-pi / 2, -pi / 4]`` (unshifted), at least ``pi / 4`` from the real axis for
+    every frequency, so Lagrange interpolation at
+    Chebyshev nodes in ``u`` converges geometrically, uniformly in frequency (measured:
+    10 nodes give 8e-5 and 16 nodes 2e-7 for ``q_max = 12 z_0``). Every node ``q_k`` is
+    inside ``[q_min, q_max]``, so every ``1 / (1 + beta q_k)`` is bounded on the frequency
+    axis.
+
+    Attributes
+    ----------
+    nodes : ndarray
+        ``q_k``, 1/s.
+    scale : float
+        ``z_0``, rad/s.
+    max_error : float
+        The largest ``|error|`` measured on a grid of ``q`` and frequencies.
+    """
+
+    nodes: np.ndarray
+    scale: float
+    max_error: float
+
+    @classmethod
+    def fit(cls, q_min: float, q_max: float, shift: float, scale: float,
+            tolerance: float, max_nodes: int = 48) -> StretchInterpolant:
+        """The fewest nodes that meet ``tolerance`` for ``q`` in ``[q_min, q_max]``
+        (``q_min > -z_0``: otherwise ``1 + beta q`` vanishes on the frequency axis, the
+        map folds)."""
+        if not q_min > -0.9 * scale:
+            raise ValueError(f"the PML map folds: q = sigma grad(rho).e_r reaches "
+                             f"{q_min:.4g} 1/s, below -0.9 omega_s = {-0.9 * scale:.4g} 1/s "
+                             "(an element of the layer whose nodal radii decrease "
+                             "outward)")
+        lowest = 0.0 if shift > 0 else scale
+        theta = np.linspace(0.0, 0.5 * np.pi, 241)[:-1]
+        z = shift + 1j * (lowest + scale * np.tan(theta))
+        u_lo, u_hi = np.log1p(q_min / scale), np.log1p(q_max / scale)
+        q_test = scale * np.expm1(np.linspace(u_lo, u_hi, 401))
+        exact = z[:, None] / (z[:, None] + q_test[None, :])
+        error = np.inf
+        for n in range(1, max_nodes + 1):
+            if n == 1:
+                u = np.array([0.5 * (u_lo + u_hi)])
+            else:
+                u = u_lo + (u_hi - u_lo) * 0.5 * (1.0 - np.cos(np.pi * np.arange(n) / (n - 1)))
+            trial = cls(scale * np.expm1(u), scale, np.inf)
+            basis = z[:, None] / (z[:, None] + trial.nodes[None, :])
+            error = float(np.abs(basis @ trial.weights(q_test) - exact).max())
+            if error <= tolerance or u_hi - u_lo < 1e-12:
+                return cls(trial.nodes, scale, error)
+        raise ValueError(f"stretch_tolerance={tolerance!r} not reached with {max_nodes} nodes "
+                         f"(error {error:.2g}) for q in [{q_min:.4g}, {q_max:.4g}] 1/s")
+
+    def weights(self, q: np.ndarray) -> np.ndarray:
+        """``L_k(q)``, shape ``(len(nodes),) + q.shape``."""
+        q = np.asarray(q, dtype=float)
+        nodes = self.nodes
+        if nodes.size == 1:
+            return np.ones((1,) + q.shape)
+        u = np.log1p(q / self.scale)
+        uk = np.log1p(nodes / self.scale)
+        out = np.ones((nodes.size,) + q.shape)
+        for k in range(nodes.size):
+            for j in range(nodes.size):
+                if j != k:
+                    out[k] *= (u - uk[j]) / (uk[k] - uk[j])
+        return out
 
 
 def bayliss_turkel_residual(pressure: complex, radial_derivative: complex,

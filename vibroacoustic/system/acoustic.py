@@ -53,10 +53,12 @@ from ..mesh import facet_sides
 from ..mesh.mapping import robust_mapping
 from ..physics.acoustics import (
     PMLProfile,
+    StretchInterpolant,
     boundary_mass_form,
     boundary_source_form,
     helmholtz_mass_form,
     helmholtz_stiffness_form,
+    radial_cross_form,
     radial_stiffness_form,
     surface_gradient_form,
     tangential_stiffness_form,
@@ -209,6 +211,8 @@ class AcousticModel:
         self.absorbing_boundary = absorbing_boundary
         self.abc_order = abc_order
         self.abc_radius: float | None = None
+        #: The interpolation of the PML's radial factor (``None`` without a PML).
+        self.pml_stretch: StretchInterpolant | None = None
 
         start = time.perf_counter()
         c2 = fluid.sound_speed ** 2
@@ -235,49 +239,61 @@ class AcousticModel:
 
     def _assemble_pml(self, pml: PMLProfile, c2: float
                       ) -> tuple[list[tuple[Coefficient, sp.spmatrix]], sp.spmatrix, sp.spmatrix]:
+        """The layer's matrices for the map ``x~ = x + beta Sigma(rho) e_r`` of
+        :mod:`vibroacoustic.physics.acoustics`; returns the terms with frequency-dependent
+        coefficients and the parts with coefficients ``1`` and ``-omega^2``."""
         mesh, elems, order = self.mesh, self.pml_elements, self.intorder
         p2 = Basis(mesh, self.element, intorder=order, elements=elems)
         p1 = Basis(mesh, ElementTetP1(), intorder=order, elements=elems)
-        nodal_r = np.linalg.norm(p1.doflocs - self.centre[:, None], axis=0)
-        r_h = np.asarray(p1.interpolate(nodal_r))  # (elements, points): linear interpolant
-        vertex_r = np.linalg.norm(mesh.p[:, mesh.t[:, elems]] - self.centre[:, None, None],
-                                  axis=0)
-        layer = pml.sublayer_of(vertex_r.mean(axis=0))  # per element
-        sigma = pml.sublayer_sigma[layer][:, None] * np.ones_like(r_h)
-        tau = pml.integrated_sigma(r_h) / r_h
+        self._check_pml_radii(pml, mesh.p[:, np.unique(mesh.t[:, elems])])
+        nodal_rho = np.linalg.norm(p1.doflocs - self.centre[:, None], axis=0)
+        rho = p1.interpolate(nodal_rho)  # continuous, linear in each reference element
         x = np.asarray(p2.global_coordinates()) - self.centre[:, None, None]
-        rhat = x / np.linalg.norm(x, axis=0)
-        kw = {"rhat": rhat}
-        ones = np.ones_like(r_h)
+        w = pml.map_weights(x, np.asarray(rho.value), np.asarray(rho.grad))
+        interp = StretchInterpolant.fit(float(w.q.min(initial=0.0)), float(w.q.max(initial=0.0)),
+                                        float(pml.frequency_shift or 0.0), pml.stretch_scale,
+                                        pml.stretch_tolerance)
+        self.pml_stretch = interp
+        kw = {"rhat": w.rhat}
+        ones = np.ones_like(w.tau)
         t0 = tangential_stiffness_form.assemble(p2, weight=ones, **kw)
-        t_sigma = tangential_stiffness_form.assemble(p2, weight=sigma, **kw)
+        t_beta = (tangential_stiffness_form.assemble(p2, weight=w.q, **kw)
+                  - radial_cross_form.assemble(p2, v=w.cross, **kw))
+        tau, q = w.tau, w.q
         m0 = weighted_mass_form.assemble(p2, weight=ones) / c2
-        m1 = weighted_mass_form.assemble(p2, weight=sigma + 2 * tau) / c2
-        m2 = weighted_mass_form.assemble(p2, weight=2 * sigma * tau + tau ** 2) / c2
-        m3 = weighted_mass_form.assemble(p2, weight=sigma * tau ** 2) / c2
+        m1 = weighted_mass_form.assemble(p2, weight=2 * tau + q) / c2
+        m2 = weighted_mass_form.assemble(p2, weight=tau ** 2 + 2 * q * tau) / c2
+        m3 = weighted_mass_form.assemble(p2, weight=q * tau ** 2) / c2
         terms: list[tuple[Coefficient, sp.spmatrix]] = [
-            (_pml_coefficient("alpha/omega^", "pml_tangential", pml), t_sigma),
+            (_pml_coefficient("alpha/omega^", "pml_tangential", pml), t_beta),
             (_pml_coefficient("-omega^2 alpha/omega^", "pml_mass", pml, 1), m1),
             (_pml_coefficient("-omega^2 alpha^2/omega^^2", "pml_mass", pml, 2), m2),
             (_pml_coefficient("-omega^2 alpha^3/omega^^3", "pml_mass", pml, 3), m3),
         ]
-        for j, sj in enumerate(pml.sublayer_sigma):
-            sel = np.flatnonzero(layer == j)
-            if sel.size == 0:
-                raise ValueError(f"PML sub-layer {j} (r in [{pml.sublayer_edges[j]:.4g}, "
-                                 f"{pml.sublayer_edges[j + 1]:.4g}] m) has no elements: is the "
-                                 "PML profile's inner_radius/thickness that of the mesh?")
-            sub = Basis(mesh, self.element, intorder=order, elements=elems[sel])
-            rw = tau[sel]
-            kw = {"rhat": rhat[:, sel]}
-            one = np.ones_like(rw)
-            for m, name in enumerate((f"omega^/(omega^+alpha sigma_{j})",
-                                      f"2 alpha/(omega^+alpha sigma_{j})",
-                                      f"alpha^2/(omega^(omega^+alpha sigma_{j}))")):
-                weight = one if m == 0 else rw ** m
-                mat = radial_stiffness_form.assemble(sub, weight=weight, **kw)
-                terms.append((_pml_coefficient(name, "pml_radial", pml, sj, m), mat))
+        # (1 + beta tau)^2 + beta^2 sigma^2 |g_t|^2 = 1 + 2 beta tau + beta^2 radial2, over
+        # 1 + beta q ~ sum_k L_k(q) / (1 + beta q_k): three matrices per node.
+        for k, (qk, lk) in enumerate(zip(interp.nodes, interp.weights(q))):
+            for m, (name, weight) in enumerate((
+                    (f"omega^/(omega^+alpha q_{k})", lk),
+                    (f"2 alpha/(omega^+alpha q_{k})", lk * tau),
+                    (f"alpha^2/(omega^(omega^+alpha q_{k}))", lk * w.radial2))):
+                mat = radial_stiffness_form.assemble(p2, weight=weight, **kw)
+                terms.append((_pml_coefficient(name, "pml_radial", pml, float(qk), m), mat))
+        logger.info("PML: %d interpolation nodes for q in [%.4g, %.4g] 1/s (error %.1e)",
+                    interp.nodes.size, float(q.min()), float(q.max()), interp.max_error)
         return terms, t0, m0
+
+    def _check_pml_radii(self, pml: PMLProfile, points: np.ndarray) -> None:
+        """The layer's vertices must span ``R .. R + L`` about the centre (to 5 % of ``L``):
+        otherwise the profile is not that of the mesh."""
+        r = np.linalg.norm(points - self.centre[:, None], axis=0)
+        lo, hi = pml.inner_radius, pml.inner_radius + pml.thickness
+        slack = 0.05 * pml.thickness
+        if r.min() < lo - slack or r.max() > hi + slack or r.max() < hi - slack:
+            raise ValueError(f"the PML elements span r = {r.min():.4g} .. {r.max():.4g} m about "
+                             f"{self.centre.tolist()}, but the profile is for {lo:.4g} .. "
+                             f"{hi:.4g} m: is the PML profile's inner_radius/thickness (or the "
+                             "centre) that of the mesh?")
 
     def _assemble_abc(self, boundary: str, order: int, radius: float | None
                       ) -> list[tuple[Coefficient, sp.spmatrix]]:
