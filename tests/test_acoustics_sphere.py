@@ -346,9 +346,9 @@ def test_vtu_output_round_trip(water_pml, tmp_path):
 
 def test_operator_is_affine_in_frequency(water_pml):
     """The PML operator is a fixed sum f_j(omega) A_j: 6 + 3 per interpolation node of the
-    radial factor + 2 termination terms; evaluating it twice gives the same matrix."""
+    radial factor + 7 termination terms; evaluating it twice gives the same matrix."""
     op = water_pml.operator()
-    assert len(op.coefficients) == 4 + 2 + 3 * water_pml.pml_stretch.nodes.size + 2
+    assert len(op.coefficients) == 4 + 2 + 3 * water_pml.pml_stretch.nodes.size + 7
     a1, a2 = op(1234.0), op(1234.0)
     assert abs(a1 - a2).max() == 0.0
 

@@ -95,6 +95,27 @@ def _old_pml_lambdas(pml, nodes):
     return out
 
 
+def _termination_lambdas(pml):
+    """The outer wall's terms with the local radius (``_assemble_pml_termination``)."""
+    alpha, h = pml.alpha, pml.stretch_frequency
+    r_out = pml.inner_radius + pml.thickness
+    tau = float(pml.integrated_sigma(r_out)) / r_out
+    c = pml.sound_speed
+
+    def st(w):
+        return 1.0 + alpha * tau / h(w)
+
+    return [("i omega", lambda w: 1j * w),
+            ("i omega 2 alpha/omega^", lambda w: 1j * w * (alpha / h(w)) ** 1),
+            ("i omega (alpha/omega^)^2", lambda w: 1j * w * (alpha / h(w)) ** 2),
+            ("1", lambda w: 1.0),
+            ("alpha/omega^", lambda w: alpha / h(w)),
+            ("r~/(2(1+i k r~))",
+             lambda w: r_out * st(w) / (2.0 * (1.0 + 1j * w / c * r_out * st(w)))),
+            ("1/(2(1+i k r~)^2)",
+             lambda w: 1.0 / (2.0 * (1.0 + 1j * w / c * r_out * st(w)) ** 2))]
+
+
 def _old_abc_lambda(radius, c):
     return lambda w, r=radius: r / (2.0 * (1.0 + 1j * w * r / c))
 
@@ -168,7 +189,8 @@ def test_every_coefficient_a_model_builds_is_data_and_equals_the_old_one(sphere_
     op = model.operator()
     assert all(c.is_data for c in op.coefficients)
     old = [("1", lambda omega: 1.0), ("-omega^2", lambda omega: -omega * omega)]
-    old += _old_pml_lambdas(model.pml, model.pml_stretch.nodes)
+    old += _old_pml_lambdas(model.pml, model.pml_stretch.nodes)[:-2]
+    old += _termination_lambdas(model.pml)
     assert op.labels == tuple(name for name, _ in old)
     for coefficient, (name, reference) in zip(op.coefficients, old):
         _assert_bit_identical(coefficient, reference, name)

@@ -108,3 +108,21 @@ def test_profile_integrates_to_the_absorption():
     for sub in (None, 1, 4):
         prof = PMLProfile(R, L, C, absorption=3.5, sublayers=sub)
         assert prof.attenuation_nepers() == pytest.approx(3.5, rel=1e-12)
+
+
+def test_weighted_radial_form_equals_the_form_assembly():
+    """The PML's many-weight radial assembly equals scikit-fem's assembly of
+    ``radial_stiffness_form`` with the same weight (round-off, 1e-13 relative)."""
+    from skfem import Basis, ElementTetP2, MeshTet
+
+    from vibroacoustic.physics.acoustics import radial_stiffness_form
+    from vibroacoustic.system.acoustic import _WeightedRadialForm
+
+    mesh = MeshTet.init_tensor(*(np.linspace(0.2, 0.3, 4),) * 3)
+    basis = Basis(mesh, ElementTetP2(), intorder=4)
+    x = np.asarray(basis.global_coordinates())
+    rhat = x / np.linalg.norm(x, axis=0)
+    weight = np.cos(40 * x[0]) + x[1] ** 2
+    reference = radial_stiffness_form.assemble(basis, weight=weight, rhat=rhat)
+    fast = _WeightedRadialForm(basis, rhat).assemble(weight)
+    assert abs(fast - reference).max() < 1e-13 * abs(reference).max()

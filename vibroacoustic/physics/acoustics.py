@@ -129,6 +129,7 @@ __all__ = [
     "weighted_mass_form",
     "boundary_mass_form",
     "surface_gradient_form",
+    "weighted_surface_gradient_form",
     "boundary_source_form",
     "pml_stretch",
     "PMLProfile",
@@ -193,6 +194,13 @@ def surface_gradient_form(p, q, w):
     """``oint grad_Gamma p . grad_Gamma q dS``, ``grad_Gamma = (I - n n^T) grad``."""
     gp, gq = grad(p), grad(q)
     return dot(gp, gq) - dot(w.n, gp) * dot(w.n, gq)
+
+
+@BilinearForm
+def weighted_surface_gradient_form(p, q, w):
+    """``oint weight grad_Gamma p . grad_Gamma q dS``."""
+    gp, gq = grad(p), grad(q)
+    return w.weight * (dot(gp, gq) - dot(w.n, gp) * dot(w.n, gq))
 
 
 @LinearForm(dtype=np.complex128)

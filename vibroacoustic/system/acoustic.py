@@ -63,6 +63,7 @@ from ..physics.acoustics import (
     surface_gradient_form,
     tangential_stiffness_form,
     weighted_mass_form,
+    weighted_surface_gradient_form,
 )
 from .structure import WHOLE_MESH
 from .affine import (
@@ -108,6 +109,36 @@ def _pick(groups: dict[str, np.ndarray], wanted: Sequence[str], kind: str) -> np
     if not wanted:
         return np.zeros(0, dtype=np.int64)
     return np.unique(np.concatenate([groups[n] for n in wanted]))
+
+
+class _WeightedRadialForm:
+    """:data:`~vibroacoustic.physics.acoustics.radial_stiffness_form` for many weights on
+    one basis: the radial derivatives of the local basis functions and the sparsity
+    pattern are computed once, each weight then costs one contraction and one
+    ``bincount`` (the PML's interpolated radial factor needs three weights per node; equal
+    to the form's own assembly to round-off, ``tests/test_pml_map.py``)."""
+
+    def __init__(self, basis: Basis, rhat: np.ndarray) -> None:
+        self.radial = np.stack([np.einsum("deq,deq->eq", phi[0].grad, rhat)
+                                for phi in basis.basis])  # (local dofs, elements, points)
+        self.dx = np.asarray(basis.dx)
+        dofs = np.asarray(basis.element_dofs)
+        n = dofs.shape[0]
+        rows = np.broadcast_to(dofs[:, None, :], (n, n, dofs.shape[1])).ravel()
+        cols = np.broadcast_to(dofs[None, :, :], (n, n, dofs.shape[1])).ravel()
+        pattern = sp.csr_matrix((np.ones(rows.size), (rows, cols)), shape=(basis.N, basis.N))
+        pattern.sort_indices()
+        self.indptr, self.indices = pattern.indptr, pattern.indices
+        keys = (np.repeat(np.arange(basis.N, dtype=np.int64), np.diff(pattern.indptr))
+                * basis.N + pattern.indices)
+        self.position = np.searchsorted(keys, rows.astype(np.int64) * basis.N + cols)
+        self.shape = (basis.N, basis.N)
+
+    def assemble(self, weight: np.ndarray) -> sp.csr_matrix:
+        """``int weight (rhat . grad p)(rhat . grad q) dV``."""
+        local = np.einsum("ieq,jeq,eq->ije", self.radial, self.radial, weight * self.dx)
+        data = np.bincount(self.position, weights=local.ravel(), minlength=self.indices.size)
+        return sp.csr_matrix((data, self.indices, self.indptr), shape=self.shape)
 
 
 class AcousticModel:
@@ -272,13 +303,14 @@ class AcousticModel:
         ]
         # (1 + beta tau)^2 + beta^2 sigma^2 |g_t|^2 = 1 + 2 beta tau + beta^2 radial2, over
         # 1 + beta q ~ sum_k L_k(q) / (1 + beta q_k): three matrices per node.
+        radial = _WeightedRadialForm(p2, w.rhat)
         for k, (qk, lk) in enumerate(zip(interp.nodes, interp.weights(q))):
             for m, (name, weight) in enumerate((
                     (f"omega^/(omega^+alpha q_{k})", lk),
                     (f"2 alpha/(omega^+alpha q_{k})", lk * tau),
                     (f"alpha^2/(omega^(omega^+alpha q_{k}))", lk * w.radial2))):
-                mat = radial_stiffness_form.assemble(p2, weight=weight, **kw)
-                terms.append((_pml_coefficient(name, "pml_radial", pml, float(qk), m), mat))
+                terms.append((_pml_coefficient(name, "pml_radial", pml, float(qk), m),
+                               radial.assemble(weight)))
         logger.info("PML: %d interpolation nodes for q in [%.4g, %.4g] 1/s (error %.1e)",
                     interp.nodes.size, float(q.min()), float(q.max()), interp.max_error)
         return terms, t0, m0
@@ -315,29 +347,56 @@ class AcousticModel:
 
     def _assemble_pml_termination(self, boundary: str, order: int
                                   ) -> list[tuple[Coefficient, sp.spmatrix]]:
-        """Bayliss-Turkel condition in the stretched coordinate at the PML's outer sphere.
+        """Bayliss-Turkel condition in the stretched coordinate at the PML's outer wall.
 
-        At ``r = R_o`` the stretch is ``s~_o = 1 + alpha tau_o / omega`` and ``r~ = R_o
-        s~_o``; the flux ``(s~^2/s) d_r p = s~^2 d_r~ p`` with ``d_r~ p = -(ik + 1/r~) p +
-        r~ Delta_Gamma~ p / (2(1 + ik r~))`` gives the boundary terms ``(ik s~_o^2 + s~_o /
-        R_o) B_o + r~/(2(1 + ik r~)) G_o`` (``dS~ = s~^2 dS`` and ``grad_Gamma~ =
-        grad_Gamma / s~`` cancel in the second): one matrix each, exact coefficients.
-        It makes the truncation exact for the monopole and dipole parts of the field that
-        are left at the outer wall, which at low ``kR`` is most of it (the near field is
-        compressed, not absorbed, by the layer).
+        On the wall ``rho = R + L``, so the map is ``x~ = x + beta Sigma_o e_r``: ``r~ = r
+        s~``, ``s~ = 1 + beta tau``, ``tau = Sigma_o / r`` with ``r = |x|`` the distance of
+        each quadrature point (``R_o`` on a curved wall, less on flat facets). Nanson's
+        formula with the map's Jacobian gives ``(n~ . e_r) dS~ = s~^2 (n . e_r) dS``, so the
+        radial condition ``d_r~ p = -(ik + 1/r~) p + r~ Delta_Gamma~ p / (2(1 + ik r~))``
+        gives the boundary terms ``(n . e_r) (ik s~^2 + s~ / r)``, i.e. five matrices with
+        the weights ``(n . e_r) [1, tau, tau^2] / c`` and ``(n . e_r) [1, tau] / r`` and the
+        coefficients ``i omega [1, 2 beta, beta^2]`` and ``[1, beta]``, plus ``f(r~) G``,
+        ``f(r~) = r~/(2(1 + ik r~))`` (``dS~ = s~^2 dS`` and ``grad_Gamma~ = grad_Gamma /
+        s~`` cancel in it), to first order in ``r - R_o``: ``f(r~_o) G_o + f'(r~_o) G_o[r -
+        R_o]``. The local ``r`` matters on flat-faceted walls: with
+        ``R_o`` throughout, a straight-sided layered sphere mesh gave +0.08 dB for the
+        monopole at 100 Hz in water; curving only its outer wall gave -0.001 dB. The
+        condition makes the truncation exact for the monopole and dipole parts of the field
+        that are left at the outer wall, which at low ``kR`` is most of it (the near field
+        is compressed, not absorbed, by the layer).
         """
         pml = self.pml
         assert pml is not None
         fb = self.facet_basis(boundary)
         r_out = pml.inner_radius + pml.thickness
-        tau = float(pml.integrated_sigma(r_out)) / r_out
-        stretch = (tau, self.fluid.sound_speed, r_out)  # s~_o = 1 + alpha tau / omega^
-        bmass = boundary_mass_form.assemble(fb)
+        sigma_o = float(pml.integrated_sigma(r_out))
+        x = np.asarray(fb.global_coordinates()) - self.centre[:, None, None]
+        r = np.linalg.norm(x, axis=0)
+        n_r = np.sum(np.asarray(fb.normals) * x, axis=0) / r
+        tau = sigma_o / r
+        c = self.fluid.sound_speed
+
+        def mass(weight: np.ndarray) -> sp.spmatrix:
+            return weighted_mass_form.assemble(fb, weight=n_r * weight)
+
         terms: list[tuple[Coefficient, sp.spmatrix]] = [
-            (_pml_coefficient("i k s~^2 + s~/R_o", "pml_bgt_mass", pml, *stretch), bmass)]
+            (I_OMEGA, mass(np.ones_like(r)) / c),
+            (_pml_coefficient("i omega 2 alpha/omega^", "pml_i_omega", pml, 1),
+             mass(2 * tau) / c),
+            (_pml_coefficient("i omega (alpha/omega^)^2", "pml_i_omega", pml, 2),
+             mass(tau ** 2) / c),
+            (ONE, mass(1.0 / r)),
+            (_pml_coefficient("alpha/omega^", "pml_tangential", pml), mass(tau / r))]
         if order == 2:
-            terms.append((_pml_coefficient("r~/(2(1+i k r~))", "pml_bgt_curvature", pml,
-                                           *stretch), surface_gradient_form.assemble(fb)))
+            stretch = (sigma_o / r_out, c, r_out)  # s~_o = 1 + alpha tau_o / omega^
+            terms += [
+                (_pml_coefficient("r~/(2(1+i k r~))", "pml_bgt_curvature", pml, *stretch),
+                 surface_gradient_form.assemble(fb)),
+                # first order in r - R_o (flat facets): d/dr~ [r~/(2(1 + ik r~))]
+                (_pml_coefficient("1/(2(1+i k r~)^2)", "pml_bgt_curvature_slope", pml,
+                                  *stretch),
+                 weighted_surface_gradient_form.assemble(fb, weight=r - r_out))]
         return terms
 
     # --- public API ---------------------------------------------------------------

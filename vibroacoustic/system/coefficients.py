@@ -79,6 +79,12 @@ def _pml_bgt_curvature(omega: Any, alpha: complex, shift: float, tau: float,
     return radius * stretch / (2.0 * (1.0 + 1j * omega / sound_speed * radius * stretch))
 
 
+def _pml_bgt_curvature_slope(omega: Any, alpha: complex, shift: float, tau: float,
+                             sound_speed: float, radius: float) -> Any:
+    stretch = 1.0 + alpha * tau / (omega + alpha * shift)
+    return 1.0 / (2.0 * (1.0 + 1j * omega / sound_speed * radius * stretch) ** 2)
+
+
 def _fractional_zener(omega: Any, b: float, tau: float, alpha: float) -> Any:
     return fractional_zener_factor(omega, b, tau, alpha)
 
@@ -111,6 +117,10 @@ COEFFICIENT_KINDS: Mapping[str, CoefficientKind] = _registry(
                     lambda omega, alpha, shift: alpha / (omega + alpha * shift)),
     CoefficientKind("pml_mass", (*_PML, "power"), "-omega^2 alpha^n / omega^^n", _pml_mass,
                     {"power": (1, 2, 3)}),
+    CoefficientKind("pml_i_omega", (*_PML, "power"), "i omega (alpha / omega^)^n",
+                    lambda omega, alpha, shift, power:
+                    1j * omega * (alpha / (omega + alpha * shift)) ** power,
+                    {"power": (1, 2)}),
     CoefficientKind("pml_radial", (*_PML, "sigma", "term"),
                     "[omega^, 2 alpha, alpha^2 / omega^][term] / (omega^ + alpha sigma)",
                     _pml_radial, {"term": (0, 1, 2)}),
@@ -120,6 +130,8 @@ COEFFICIENT_KINDS: Mapping[str, CoefficientKind] = _registry(
                     "i omega / c s~_o^2 + s~_o / R_o", _pml_bgt_mass),
     CoefficientKind("pml_bgt_curvature", (*_PML, "tau", "sound_speed", "radius"),
                     "R_o s~_o / (2 (1 + i omega / c R_o s~_o))", _pml_bgt_curvature),
+    CoefficientKind("pml_bgt_curvature_slope", (*_PML, "tau", "sound_speed", "radius"),
+                    "1 / (2 (1 + i omega / c R_o s~_o)^2)", _pml_bgt_curvature_slope),
     CoefficientKind("fractional_zener", _FRACTIONAL_ZENER,
                     "(1 + b (i omega tau)^alpha) / (1 + (i omega tau)^alpha)", _fractional_zener),
     CoefficientKind("fractional_zener_inverse", _FRACTIONAL_ZENER,
