@@ -7,31 +7,30 @@ The operator on the pressure unknowns (density-scaled forms of
 .. math::
 
     A_a(\omega) = K_a - \omega^2 M_a
-      + \underbrace{\frac{\alpha}{\hat w} T_\sigma
-      - \frac{\omega^2\alpha}{\hat w} M_1 - \frac{\omega^2\alpha^2}{\hat w^2} M_2
-      - \frac{\omega^2\alpha^3}{\hat w^3} M_3
-      + \sum_{j=1}^{N} \Big[\frac{\hat w}{\hat w + \alpha\sigma_j} R_{0,j}
-      + \frac{2\alpha}{\hat w + \alpha\sigma_j} R_{1,j}
-      + \frac{\alpha^2}{\hat w(\hat w + \alpha\sigma_j)} R_{2,j}\Big]
-      + f_B(\omega) B_o + f_G(\omega) G_o}_{\text{PML, terminated}}
+      + \underbrace{\beta T
+      - \omega^2 (\beta M_1 + \beta^2 M_2 + \beta^3 M_3)
+      + \sum_{k=1}^{K} \frac{R_{0,k} + 2\beta R_{1,k} + \beta^2 R_{2,k}}{1 + \beta q_k}
+      + \text{termination}}_{\text{PML}, \ \beta = \alpha / \hat w}
       + \underbrace{\frac{i\omega}{c} B + \frac{1}{R} B
       + \frac{R}{2(1 + i\omega R/c)} G}_{\text{ABC}},
 
 ``alpha = -i`` (``s = 1 - i sigma / omega``), ``K_a`` the Laplacian on the fluid plus the
-tangential PML part, ``M_a`` the fluid and PML mass over ``c^2``, ``M_1, M_2, M_3`` the PML
-mass weighted by ``sigma + 2 tau``, ``2 sigma tau + tau^2``, ``sigma tau^2`` (over ``c^2``),
-``R_{m,j}`` the radial stiffness of sub-layer ``j`` weighted by ``tau^m``, ``B`` and ``G``
-the boundary mass and surface-gradient matrices (``_o``: on the PML's outer sphere, with
-the stretched-coordinate coefficients of :meth:`AcousticModel._assemble_pml_termination`).
-With ``N = 6`` sub-layers and the termination this is ``6 + 3 N + 2 = 26`` terms, all on
-the pattern of the P2 fluid matrix: evaluating the operator at a frequency is one weighted
-sum of stored arrays, no assembly (timings: ``benchmarks/README.md``). The split is exact given the piecewise-constant ``sigma``; what the
-sub-layers cost against a finer profile is measured in ``tests/test_acoustics_studies``.
+tangential PML part, ``M_a`` the fluid and PML mass over ``c^2``, ``T`` the layer's
+tangential and cross terms, ``M_1, M_2, M_3`` the layer's mass weighted by the coefficients
+of ``det J`` (over ``c^2``), ``R_{m,k}`` its radial stiffness weighted by the Lagrange
+polynomial ``L_k(q)`` of the interpolated radial factor and ``1``, ``tau``, ``tau^2 + sigma^2
+|P grad rho|^2`` (the map of :mod:`vibroacoustic.physics.acoustics`), ``B`` and ``G`` the
+boundary mass and surface-gradient matrices; the termination is that of
+:meth:`AcousticModel._assemble_pml_termination` (7 terms). With ``K`` nodes this is ``6 + 3K +
+7`` terms (51 for 15 nodes), all on the pattern of the P2 fluid matrix: evaluating the
+operator at a frequency is one weighted sum of stored arrays, no assembly (timings:
+``benchmarks/README.md``; deviations from closed forms per mesh kind: ``docs/pml.md``).
 
 Every coefficient is data (:mod:`vibroacoustic.system.coefficients`): the kinds
-``pml_tangential``, ``pml_mass`` (power 1 to 3), ``pml_radial`` (term 0 to 2, per
-sub-layer ``sigma_j``), ``pml_bgt_mass`` and ``pml_bgt_curvature`` with the profile's
-``alpha`` and ``omega_s`` as parameters, and ``bgt_curvature`` ``(R, c)`` for the ABC.
+``pml_tangential``, ``pml_mass`` (power 1 to 3), ``pml_radial`` (term 0 to 2, per node
+``q_k``), ``pml_i_omega``, ``pml_bgt_curvature`` and ``pml_bgt_curvature_slope`` with the
+profile's ``alpha`` and ``omega_s`` as parameters, and ``bgt_curvature`` ``(R, c)`` for the
+ABC.
 """
 
 from __future__ import annotations
