@@ -1,5 +1,6 @@
-"""Outputs: radiated sound power (and its compact-body estimate at low frequency), pressure
-at field points and far away, VTU fields."""
+"""Outputs: radiated sound power (through the wet surface, of the outgoing field on a
+sphere, and its compact-body estimate at low frequency), pressure at field points and far
+away, VTU fields."""
 
 from .acceleration import SurfaceAcceleration
 from .field import (
@@ -19,6 +20,7 @@ from .low_frequency import (
     low_frequency_power,
     monopole_power,
 )
+from .outgoing import OutgoingField, OutgoingWavePower, outgoing_amplitudes
 from .power import closed_surface_power, prescribed_velocity_power, wet_surface_power
 from .vtu import write_vtu
 
@@ -28,6 +30,8 @@ __all__ = [
     "COMPACT_KA",
     "CompactBody",
     "LowFrequencyPower",
+    "OutgoingField",
+    "OutgoingWavePower",
     "WATER_PRESSURE_REFERENCE",
     "closed_surface_power",
     "compact_body",
@@ -36,6 +40,7 @@ __all__ = [
     "kirchhoff_pressure",
     "low_frequency_power",
     "monopole_power",
+    "outgoing_amplitudes",
     "prescribed_velocity_power",
     "pressure_at",
     "sound_pressure_level_db",

@@ -15,7 +15,12 @@ no ``n``-sized vector:
   costs ``O(k^2)``; only the mean magnitude needs the field at the points, ``O(k q)``;
 * radiated power ``W = 1/2 Re \int p \overline{i omega u.n} dS = (omega / 2) Im(y^T R
   \bar y)`` with ``R_{jl} = \int P_j \overline{U_l . n} dS`` (:class:`ReducedWetSurfacePower`,
-  the same quantity as :func:`~vibroacoustic.post.power.wet_surface_power`).
+  the same quantity as :func:`~vibroacoustic.post.power.wet_surface_power`);
+* outgoing-wave power on a sphere ``W_out = sum |a_nm|^2 / (2 rho c k^2)``
+  (:class:`ReducedOutgoingPower`, the same quantity as
+  :class:`~vibroacoustic.post.outgoing.OutgoingWavePower`): the harmonic moments of ``p``
+  and ``d_r p`` are real matrices applied to the ``k`` basis columns once (``(N + 1)^2 x
+  k`` each), so each frequency costs ``O(N^2 k)``.
 """
 
 from __future__ import annotations
@@ -30,8 +35,9 @@ from .acceleration import SurfaceAcceleration, SurfaceAverages, interpolate_colu
 
 if TYPE_CHECKING:
     from ..system.coupled import CoupledModel
+    from .outgoing import OutgoingWavePower
 
-__all__ = ["ReducedSurfaceAcceleration", "ReducedWetSurfacePower"]
+__all__ = ["ReducedOutgoingPower", "ReducedSurfaceAcceleration", "ReducedWetSurfacePower"]
 
 
 class ReducedSurfaceAcceleration:
@@ -107,3 +113,40 @@ class ReducedWetSurfacePower:
         yk = y.reshape(y.shape[0], -1)
         power = 0.5 * omega * np.imag(np.einsum("jr,jl,lr->r", yk, self.matrix, np.conj(yk)))
         return float(power[0]) if y.ndim == 1 else power
+
+
+class ReducedOutgoingPower:
+    """``W_out`` of ``p = V y`` from the reduced coordinates ``y``.
+
+    The modes of the basis columns are formed once, ``Pi B V`` for each of the moment
+    matrices ``B`` (``M x k`` each); a frequency is then two or three ``M x k`` products
+    and ``M`` mode factors, with no ``n``-sized vector.
+
+    Parameters
+    ----------
+    outgoing : vibroacoustic.post.outgoing.OutgoingWavePower
+    pressure_basis : ndarray, shape (n_dofs, k)
+        Pressure rows of the reduced basis, the model's numbering.
+    """
+
+    def __init__(self, outgoing: OutgoingWavePower, pressure_basis: np.ndarray) -> None:
+        basis = np.asarray(pressure_basis)
+        if basis.ndim != 2:
+            raise ValueError(f"pressure_basis.shape={basis.shape} is not allowed: must be "
+                             "(n_dofs, k)")
+        self.outgoing = outgoing
+        pi = outgoing.projector
+        self.pressure_modes = pi @ (outgoing.pressure_moments @ basis)
+        if outgoing.derivative == "gradient":
+            self.stiffness_modes = pi @ (outgoing.gradient_moments @ basis)
+            self.mass_modes = np.zeros_like(self.stiffness_modes)
+        else:
+            self.stiffness_modes = pi @ (outgoing.flux_stiffness @ basis)
+            self.mass_modes = pi @ (outgoing.flux_mass @ basis)
+
+    def __call__(self, y: np.ndarray, omega: float) -> float | np.ndarray:
+        """``W_out`` in watts; ``y`` of shape ``(k,)`` (a float) or ``(k, r)`` (``(r,)``)."""
+        y = np.asarray(y)
+        k2 = self.outgoing.wavenumber(omega) ** 2
+        derivative = self.stiffness_modes @ y - k2 * (self.mass_modes @ y)
+        return self.outgoing.power_from_modes(self.pressure_modes @ y, derivative, omega)
