@@ -37,7 +37,9 @@ Each has the drive as its first dimension (``k`` drives):
     before (:mod:`vibroacoustic.post.acceleration`). Levels and insertion loss use it.
 ``power``
     With a fluid, ``W = 1/2 Re \int_\Gamma p \overline{v_n} dS`` on the wet surface
-    (:func:`~vibroacoustic.post.power.wet_surface_power`), W, shape ``(k,)``.
+    (:func:`~vibroacoustic.post.power.wet_surface_power`), W, shape ``(k,)``; with
+    ``power_method="outgoing"`` the power of the outgoing part of the field on the
+    fluid/PML interface (:class:`~vibroacoustic.post.outgoing.OutgoingWavePower`).
 
 Each output also evaluates from reduced coordinates (:mod:`vibroacoustic.post.reduced`),
 so a reduced sweep never forms a full solution except for the field snapshots: one VTU
@@ -94,7 +96,7 @@ from ..solve.frequency import (
 from ..solve.memory import available_memory_bytes
 from ..system.affine import AffineOperator
 from .drives import DEFAULT_DRIVES, DRIVES, check_drives, drive_load
-from .glider_outputs import GliderOutputs
+from .glider_outputs import POWER_METHODS, GliderOutputs
 from .glider_result import GliderSweepResult
 from .isolation import (
     CONFIGURATIONS,
@@ -171,6 +173,11 @@ class GliderSweep:
         Sub-layers of constant ``sigma`` instead of the continuous profile (default).
     backend : str, optional
         Solver back-end (``auto``, ``mumps``, ``superlu``).
+    power_method : {"wet_surface", "outgoing"}, optional
+        What the ``power`` output is
+        (:data:`~vibroacoustic.models.glider_outputs.POWER_METHODS`): the wet-surface power
+        (default), or the outgoing-wave power on the fluid/PML interface, which leaves out
+        the field the truncation sends back (docs/low_frequency_power.md).
     cache_dir : path-like, optional
         Mesh cache folder (default :func:`geometry.cache.default_cache_dir`).
     """
@@ -183,7 +190,8 @@ class GliderSweep:
                  rubber: SolidMaterial | None = None, buoyancy: str = "neutral",
                  fluid_domain: FluidDomain | None = None,
                  pml_absorption: float = 4.0, pml_sublayers: int | None = None,
-                 backend: str = "auto", cache_dir: str | Path | None = None) -> None:
+                 backend: str = "auto", power_method: str = "wet_surface",
+                 cache_dir: str | Path | None = None) -> None:
         from geometry.cache import cached_glider_mesh
         from geometry.sizing import sizing_preset
 
@@ -202,6 +210,10 @@ class GliderSweep:
             raise ValueError(f"surface_average={surface_average!r} is not allowed: must be "
                              f"one of {list(SURFACE_AVERAGES)}")
         self.surface_average = surface_average
+        if power_method not in POWER_METHODS:
+            raise ValueError(f"power_method={power_method!r} is not allowed: must be one of "
+                             f"{list(POWER_METHODS)}")
+        self.power_method = power_method
         self.backend = backend
         fluid_material = MEDIA[medium]
         self.fluid_domain: FluidDomain | None
@@ -347,7 +359,7 @@ class GliderSweep:
             raise ValueError(f"configuration={configuration!r} is not in this sweep: it has "
                              f"{list(self.configurations)}")
         outputs = GliderOutputs(self.n_full, self.active, self.response, self.coupled,
-                                self.surface_average)
+                                self.surface_average, self.power_method)
         load = self.load[self.active]
         return FrequencyProblem(self.operators[configuration],
                                 load[:, 0] if load.shape[1] == 1 else load,
@@ -562,6 +574,7 @@ class GliderSweep:
                 "load_surface": names.DRIVE,
                 "response_surface": names.WING_FRONT,
                 "surface_average": self.surface_average,
+                "power_method": self.power_method, "power": POWER_METHODS[self.power_method],
                 "response": (SURFACE_AVERAGES[self.surface_average] + " (accel); area "
                              "average of the complex vector a = -omega^2 u (accel_vector)"),
                 "materials": {c: {v: dataclasses.asdict(m) for v, m in mats.items()}
