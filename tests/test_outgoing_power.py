@@ -377,12 +377,13 @@ GLIDER_TOL_DB = 0.5
 def test_glider_outgoing_power_matches_the_compact_estimate(medium):
     """``GliderSweep(power_method="outgoing")``: the sweep's ``power`` (a direct run,
     drives x, y, z) is positive and within :data:`GLIDER_TOL_DB` of the compact-body
-    estimate on the grid where the wet-surface power is negative. Measured on main
-    (after 834190d) in water: -0.001 .. +0.005 dB at 10-50 Hz for x and y, -0.05 dB (x,
-    100 Hz), up to -0.29 dB for z at 50-100 Hz, where the rigid-motion estimate and its
-    surface form differ by 0.3 dB (the surface form: within 0.03 dB); in air see
-    docs/low_frequency_power.md. The reduced form of the same output equals the full one
-    on a random basis (1e-9). The metadata records the method."""
+    estimate on the grid where the wet-surface power is negative. Measured (main after
+    093eece, docs/low_frequency_power.md): in water x -0.00, -0.00, -0.01, -0.05 dB and y
+    -0.00 .. +0.02 dB at 10, 20, 50, 100 Hz; z +0.00, +0.03, -0.30, -0.17 dB, where the
+    rigid-motion estimate and its surface form (deformation included) differ by 0.3 dB:
+    against the surface form all within 0.03 dB; in air -0.02 .. +0.01 dB at 10 and 20 Hz.
+    The reduced form of the same output equals the full one on a random basis (1e-9). The
+    metadata records the method."""
     from vibroacoustic.models.glider import GliderSweep
     from vibroacoustic.post import low_frequency_power
 

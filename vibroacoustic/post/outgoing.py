@@ -117,6 +117,7 @@ __all__ = [
     "default_degree",
     "mode_degrees",
     "outgoing_amplitudes",
+    "real_product",
     "real_spherical_harmonics",
     "surface_degree",
 ]
@@ -218,21 +219,46 @@ def outgoing_amplitudes(pressure_modes: np.ndarray, derivative_modes: np.ndarray
     shape); ``degrees`` is :func:`mode_degrees`. ``b`` is not finite where ``h_n(kR)``
     overflows (high degree at small ``kR``), where it is set to NaN.
     """
+    a = _outgoing_part(pressure_modes, derivative_modes, degrees, k, radius)
+    x = k * radius
+    degrees = np.asarray(degrees)
+    shape = (-1,) + (1,) * (np.ndim(pressure_modes) - 1)
+    with np.errstate(over="ignore", invalid="ignore"):
+        h = (spherical_jn(degrees, x) - 1j * spherical_yn(degrees, x)).reshape(shape)
+        dh = (spherical_jn(degrees, x, derivative=True)
+              - 1j * spherical_yn(degrees, x, derivative=True)).reshape(shape)
+        b = 1j * x * x * (dh * pressure_modes - h * derivative_modes / k)
+    b = np.where(np.isfinite(b), b, np.nan)
+    return a, b
+
+
+def _outgoing_part(pressure_modes: np.ndarray, derivative_modes: np.ndarray,
+                   degrees: np.ndarray, k: float, radius: float) -> np.ndarray:
+    """``a = -i x^2 [j_n'(x) P - j_n(x) D / k]``, ``x = kR``."""
     if not k > 0 or not radius > 0:
         raise ValueError(f"k={k!r}, radius={radius!r} are not allowed: both must be > 0")
     x = k * radius
     degrees = np.asarray(degrees)
     shape = (-1,) + (1,) * (np.ndim(pressure_modes) - 1)
-    j = spherical_jn(degrees, x).reshape(shape)
-    dj = spherical_jn(degrees, x, derivative=True).reshape(shape)
-    a = -1j * x * x * (dj * pressure_modes - j * derivative_modes / k)
-    with np.errstate(over="ignore", invalid="ignore"):
-        y = spherical_yn(degrees, x).reshape(shape)
-        dy = spherical_yn(degrees, x, derivative=True).reshape(shape)
-        h, dh = j - 1j * y, dj - 1j * dy
-        b = 1j * x * x * (dh * pressure_modes - h * derivative_modes / k)
-    b = np.where(np.isfinite(b), b, np.nan)
-    return a, b
+    orders = np.arange(int(degrees.max()) + 1 if degrees.size else 0)  # once per degree
+    j = spherical_jn(orders, x)[degrees].reshape(shape)
+    dj = spherical_jn(orders, x, derivative=True)[degrees].reshape(shape)
+    return -1j * x * x * (dj * pressure_modes - j * derivative_modes / k)
+
+
+def real_product(matrix, values: np.ndarray) -> np.ndarray:
+    """``matrix @ values`` for a real (dense or sparse) ``matrix`` and real or complex
+    ``values``, without making ``matrix`` complex (its real and imaginary parts go
+    through one real product)."""
+    values = np.asarray(values)
+    if not np.iscomplexobj(values):
+        return np.asarray(matrix @ values)
+    if values.ndim == 1:
+        both = np.asarray(matrix @ np.stack([values.real, values.imag], axis=1))
+        return both[:, 0] + 1j * both[:, 1]
+    r = values.shape[1]
+    both = np.asarray(matrix @ np.hstack([values.real, values.imag]))
+    return both[:, :r] + 1j * both[:, r:]
 
 
 @dataclass(frozen=True, eq=False)
@@ -478,28 +504,28 @@ class OutgoingWavePower:
     # --- per frequency ------------------------------------------------------------------
 
     def moments(self, p: np.ndarray, omega: float) -> tuple[np.ndarray, np.ndarray]:
-        """``(oint phi_i p dS, oint phi_i d_r p dS)`` on the surface nodes of pressure
+        """``(oint phi_i p dA, oint phi_i d_r p dA)`` on the surface nodes of pressure
         vector(s) ``p`` (``(n_dofs,)`` or ``(n_dofs, r)``, the model's numbering)."""
         p = np.asarray(p)
+        pressure = real_product(self.pressure_moments, p)
         if self.derivative == "gradient":
-            return self.pressure_moments @ p, self.gradient_moments @ p
+            return pressure, real_product(self.gradient_moments, p)
         k2 = self.wavenumber(omega) ** 2
-        return self.pressure_moments @ p, self.flux_stiffness @ p - k2 * (self.flux_mass @ p)
+        return pressure, (real_product(self.flux_stiffness, p)
+                          - k2 * real_product(self.flux_mass, p))
 
     def modes(self, p: np.ndarray, omega: float) -> tuple[np.ndarray, np.ndarray]:
         """``(P_nm, D_nm)`` (Pa, Pa/m) of pressure vector(s) ``p``: ``(M,)`` or ``(M, r)``
         each."""
         pressure, flux = self.moments(p, omega)
-        return self.projector @ pressure, self.projector @ flux
+        return real_product(self.projector, pressure), real_product(self.projector, flux)
 
     def power_from_modes(self, pressure_modes: np.ndarray, derivative_modes: np.ndarray,
                          omega: float) -> float | np.ndarray:
         """``W_out`` (W) from ``(P_nm, D_nm)`` (modes first; a float for ``(M,)``, an
         array ``(r,)`` for ``(M, r)``)."""
-        omega = _positive_omega(omega)
-        k = omega / self.model.fluid.sound_speed
-        a, _ = outgoing_amplitudes(pressure_modes, derivative_modes, self.degrees, k,
-                                   self.radius)
+        k = self.wavenumber(omega)
+        a = _outgoing_part(pressure_modes, derivative_modes, self.degrees, k, self.radius)
         power = np.sum(np.abs(a) ** 2, axis=0) / (
             2.0 * self.model.fluid.characteristic_impedance * k * k)
         return float(power) if np.ndim(power) == 0 else np.asarray(power)

@@ -32,6 +32,7 @@ from skfem import FacetBasis
 
 from ..system.acoustic import robust_mapping
 from .acceleration import SurfaceAcceleration, SurfaceAverages, interpolate_columns
+from .outgoing import real_product
 
 if TYPE_CHECKING:
     from ..system.coupled import CoupledModel
@@ -136,17 +137,27 @@ class ReducedOutgoingPower:
                              "(n_dofs, k)")
         self.outgoing = outgoing
         pi = outgoing.projector
-        self.pressure_modes = pi @ (outgoing.pressure_moments @ basis)
+        self.pressure_modes = real_product(pi, real_product(outgoing.pressure_moments, basis))
         if outgoing.derivative == "gradient":
-            self.stiffness_modes = pi @ (outgoing.gradient_moments @ basis)
+            self.stiffness_modes = real_product(pi, real_product(outgoing.gradient_moments,
+                                                                 basis))
             self.mass_modes = np.zeros_like(self.stiffness_modes)
         else:
-            self.stiffness_modes = pi @ (outgoing.flux_stiffness @ basis)
-            self.mass_modes = pi @ (outgoing.flux_mass @ basis)
+            self.stiffness_modes = real_product(pi, real_product(outgoing.flux_stiffness,
+                                                                 basis))
+            self.mass_modes = real_product(pi, real_product(outgoing.flux_mass, basis))
 
     def __call__(self, y: np.ndarray, omega: float) -> float | np.ndarray:
         """``W_out`` in watts; ``y`` of shape ``(k,)`` (a float) or ``(k, r)`` (``(r,)``)."""
         y = np.asarray(y)
         k2 = self.outgoing.wavenumber(omega) ** 2
-        derivative = self.stiffness_modes @ y - k2 * (self.mass_modes @ y)
-        return self.outgoing.power_from_modes(self.pressure_modes @ y, derivative, omega)
+        pressure, stiffness, mass = (_product(m, y) for m in (
+            self.pressure_modes, self.stiffness_modes, self.mass_modes))
+        return self.outgoing.power_from_modes(pressure, stiffness - k2 * mass, omega)
+
+
+def _product(matrix: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """``matrix @ y`` in one BLAS product (a real and a complex operand are not mixed)."""
+    if np.iscomplexobj(matrix):
+        return matrix @ y.astype(complex, copy=False)
+    return real_product(matrix, y)
