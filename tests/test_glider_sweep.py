@@ -237,15 +237,15 @@ def test_fluid_resolution_is_judged_on_the_longest_fluid_element(water):
         result.metadata["mesh_resolution"]["rules_hz"].values()) < sweep.resolved_frequency_hz
 
 
-@pytest.mark.xfail(strict=True, reason="coarse mesh: at 50 Hz (ka ~ 0.02) the dipole-like "
-                   "field's power is swamped by near-field phase error (DESIGN.md pitfalls: "
-                   "~2/(ka)^3); measured -3.2e-9 W for none, drive x, with the 0.14 m fluid "
-                   "elements (-8.5e-10 W for the paper's all-aluminium glider, -1.1e-9 W "
-                   "before). The one-element PML causes it, not the fluid "
-                   "elements (docs/glider_findings.md, section 3).")
 def test_radiated_power_positive_at_low_frequency(water):
+    """At 50 Hz (ka ~ 0.1 in water) the true power is ~(ka)^3 of the reactive one; the
+    sweep's power (the outgoing part of the field on the fluid/PML interface) is positive
+    for every drive, where the wet-surface power was negative (-3.2e-9 W, drive x, before
+    the PML's coordinate map; -7e-10 W with it): tests/test_low_frequency_power.py compares
+    it with the compact-body estimate."""
     _, low, _ = water
-    assert low.power["none"][0, 0] > 0
+    assert low.metadata["parameters"]["power_method"] == "outgoing"
+    assert np.all(low.power["none"][0] > 0)
 
 
 def test_water_changes_the_isolated_response(vacuum, water):

@@ -341,32 +341,24 @@ def test_glider_compact_body_is_consistent(glider, medium):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("medium", [
-    pytest.param("water", marks=pytest.mark.xfail(strict=True, reason=(
-        "the FE power of the coarse glider in water is negative at every frequency of the "
-        "grid (measured on main at 9f05e36, drives x, y, z: -3.6e-9, -6.0e-9, -7.0e-9 W at "
-        "10 Hz; -3.2e-9, -5.6e-9, -6.5e-9 W at 50 Hz; -1.9e-9, -4.2e-9, -5.1e-9 W at "
-        "100 Hz) where the estimate is 1.6e-11, 1.9e-11, 1.9e-11 W (10 Hz) to 1.6e-9, "
-        "2.0e-9, 2.2e-9 W (100 Hz): the near-field phase error of the one-element PML "
-        "(docs/glider_findings.md, section 3; docs/low_frequency_power.md)"))),
-    pytest.param("air", marks=pytest.mark.xfail(strict=True, reason=(
-        "the FE power of the coarse glider in air is negative at every frequency of the "
-        "grid (measured on main at 9f05e36, drives x, y, z: -2.3e-11, -9.4e-11, -1.2e-10 W "
-        "at 10 Hz; -4.6e-12, -3.2e-11, -4.7e-11 W at 30 Hz) where the estimate is 2.1e-12, "
-        "6.9e-12, 7.8e-12 W (10 Hz) to 1.9e-11, 6.3e-11, 7.1e-11 W (30 Hz); it turns "
-        "positive at 50 Hz (ka = 0.47), 2.2-3.1 dB below the estimate: the near-field "
-        "phase error of the PML "
-        "(docs/low_frequency_power.md)"))),
-])
+@pytest.mark.parametrize("medium", ["water", "air"])
 def test_glider_radiated_power_matches_the_compact_estimate(glider, medium):
-    """The FE radiated power of the free glider at low frequency is positive at every
-    frequency of :data:`GLIDER_GRID` and within :data:`GLIDER_TOL_DB` of the
-    compact-body estimate (rigid motion fitted to the FE wet-surface velocity, the
-    potential-flow added mass), for the drives x, y and z."""
+    """The FE radiated power of the free glider at low frequency (the sweep's default,
+    the outgoing-wave power on the fluid/PML interface) is positive at every frequency of
+    :data:`GLIDER_GRID` and within :data:`GLIDER_TOL_DB` of the compact-body estimate
+    (rigid motion fitted to the FE wet-surface velocity, the potential-flow added mass),
+    for the drives x, y and z. Measured: within 0.05 dB at 10-100 Hz in water and 10-20
+    Hz in air, except drive z in water at 50 / 100 Hz (-0.30 / -0.17 dB: the rigid fit
+    misses 6.7 % of the wet-surface velocity there). The wet-surface power of the same
+    solutions is negative up to 50 Hz in water and 20 Hz in air (the truncation's active
+    response to the n >= 2 near field, docs/pml.md): the second assertion keeps that
+    visible."""
     _, low = glider(medium)
     assert np.all(low.fe_power > 0), f"FE power {low.fe_power.tolist()} W"
     diff = low.difference_db()
     assert np.nanmax(np.abs(diff)) < GLIDER_TOL_DB, f"FE - estimate {diff.tolist()} dB"
+    assert low.power_method == "outgoing"
+    assert np.any(low.wet_surface_power[0] < 0)  # 10 Hz: what the outgoing split removes
 
 
 @pytest.mark.slow

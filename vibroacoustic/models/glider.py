@@ -36,10 +36,12 @@ Each has the drive as its first dimension (``k`` drives):
     paper's "acceleration of the front surface of the wing" as this package computed it
     before (:mod:`vibroacoustic.post.acceleration`). Levels and insertion loss use it.
 ``power``
-    With a fluid, ``W = 1/2 Re \int_\Gamma p \overline{v_n} dS`` on the wet surface
-    (:func:`~vibroacoustic.post.power.wet_surface_power`), W, shape ``(k,)``; with
-    ``power_method="outgoing"`` the power of the outgoing part of the field on the
-    fluid/PML interface (:class:`~vibroacoustic.post.outgoing.OutgoingWavePower`).
+    With a fluid, the power of the outgoing part of the field on the fluid/PML interface
+    (:class:`~vibroacoustic.post.outgoing.OutgoingWavePower`), W, shape ``(k,)``: it leaves
+    out what the truncation sends back, which at low frequency (the true power only
+    ``~(ka)^3`` of the reactive one) made the wet-surface power negative; with
+    ``power_method="wet_surface"``, ``W = 1/2 Re \int_\Gamma p \overline{v_n} dS``
+    (:func:`~vibroacoustic.post.power.wet_surface_power`).
 
 Each output also evaluates from reduced coordinates (:mod:`vibroacoustic.post.reduced`),
 so a reduced sweep never forms a full solution except for the field snapshots: one VTU
@@ -175,9 +177,9 @@ class GliderSweep:
         Solver back-end (``auto``, ``mumps``, ``superlu``).
     power_method : {"wet_surface", "outgoing"}, optional
         What the ``power`` output is
-        (:data:`~vibroacoustic.models.glider_outputs.POWER_METHODS`): the wet-surface power
-        (default), or the outgoing-wave power on the fluid/PML interface, which leaves out
-        the field the truncation sends back (docs/low_frequency_power.md).
+        (:data:`~vibroacoustic.models.glider_outputs.POWER_METHODS`): the outgoing-wave
+        power on the fluid/PML interface (default), which leaves out the field the
+        truncation sends back, or the wet-surface power (docs/low_frequency_power.md).
     cache_dir : path-like, optional
         Mesh cache folder (default :func:`geometry.cache.default_cache_dir`).
     """
@@ -190,7 +192,7 @@ class GliderSweep:
                  rubber: SolidMaterial | None = None, buoyancy: str = "neutral",
                  fluid_domain: FluidDomain | None = None,
                  pml_absorption: float = 4.0, pml_sublayers: int | None = None,
-                 backend: str = "auto", power_method: str = "wet_surface",
+                 backend: str = "auto", power_method: str = "outgoing",
                  cache_dir: str | Path | None = None) -> None:
         from geometry.cache import cached_glider_mesh
         from geometry.sizing import sizing_preset

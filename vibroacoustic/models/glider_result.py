@@ -268,8 +268,10 @@ def glider_dataset(results: Mapping[str, GliderSweepResult]) -> xr.Dataset:
     }
     if any(r.power for r in results.values()):
         data["sound_power_w"] = (dims, power, {
-            "units": "W", "long_name": "radiated sound power 1/2 Re int p conj(v_n) dS over "
-                                       "the wet surface (nan in vacuo)"})
+            "units": "W", "long_name": "radiated sound power, by the metadata's power_method "
+                                       "(outgoing-wave power on the fluid/PML interface, or "
+                                       "1/2 Re int p conj(v_n) dS over the wet surface); nan "
+                                       "in vacuo"})
         data["sound_power_level_db"] = (dims, power_level, {
             "units": "dB", "reference": SOUND_POWER_REFERENCE_TEXT,
             "long_name": "sound power level 10 lg(W / W_ref) (nan where W <= 0)"})

@@ -567,8 +567,14 @@ class LowFrequencyPower:
     drives : tuple of str
     configuration : str
     fe_power : ndarray
-        ``1/2 Re oint p conj(v_n) dS`` of the coupled FE solution
-        (:func:`~vibroacoustic.post.power.wet_surface_power`).
+        The FE radiated power by ``power_method``: the power of the outgoing part of the
+        field on the fluid/PML interface (:class:`~vibroacoustic.post.outgoing.
+        OutgoingWavePower`, the sweep's default) or the wet-surface power.
+    wet_surface_power : ndarray
+        ``1/2 Re oint p conj(v_n) dS`` of the same solution
+        (:func:`~vibroacoustic.post.power.wet_surface_power`), whichever the method.
+    power_method : str
+        ``"outgoing"`` or ``"wet_surface"``.
     estimate : ndarray
         ``W_0(Q) + W_1(D)`` of the rigid motion ``(U, Omega)`` fitted to the wet-surface
         velocity, ``D = -(V U + (M_a U + M_c Omega) / rho)``.
@@ -608,6 +614,7 @@ class LowFrequencyPower:
     drives: tuple[str, ...]
     configuration: str
     fe_power: np.ndarray
+    wet_surface_power: np.ndarray
     estimate: np.ndarray
     translation_estimate: np.ndarray
     surface_estimate: np.ndarray
@@ -621,6 +628,7 @@ class LowFrequencyPower:
     ka: np.ndarray
     centre_of_mass: np.ndarray
     body: CompactBody = field(repr=False)
+    power_method: str = "outgoing"
 
     @property
     def compact(self) -> np.ndarray:
@@ -709,6 +717,14 @@ def low_frequency_power(sweep: CoupledSweep, frequencies_hz: Sequence[float] | n
     if body is None:
         body = compact_body(coupled.acoustic, coupled.wet_surface, outer_boundary,
                             exterior=exterior)
+    power_method = str(getattr(sweep, "power_method", "outgoing"))
+    if power_method not in ("outgoing", "wet_surface"):
+        raise ValueError(f"sweep.power_method={power_method!r} is not allowed: 'outgoing' "
+                         "or 'wet_surface'")
+    outgoing = None
+    if power_method == "outgoing":
+        from .outgoing import OutgoingWavePower
+        outgoing = OutgoingWavePower(coupled.acoustic, names.FLUID_PML_INTERFACE)
     problem = sweep.problem(configuration)
     structure = sweep.structure
     mesh = structure.mesh
@@ -730,8 +746,8 @@ def low_frequency_power(sweep: CoupledSweep, frequencies_hz: Sequence[float] | n
     k = len(drives)
     shape = (freqs.size, k)
     out = {name: np.zeros(shape) for name in (
-        "fe_power", "estimate", "translation_estimate", "surface_estimate", "monopole",
-        "rigid_residual", "momentum_mismatch")}
+        "fe_power", "wet_surface_power", "estimate", "translation_estimate",
+        "surface_estimate", "monopole", "rigid_residual", "momentum_mismatch")}
     vectors = {name: np.zeros(shape + (3,), dtype=complex)
                for name in ("velocity", "angular_velocity", "momentum_velocity")}
     q = np.zeros(shape, dtype=complex)
@@ -743,8 +759,10 @@ def low_frequency_power(sweep: CoupledSweep, frequencies_hz: Sequence[float] | n
         full = np.zeros((sweep.n_full, k), dtype=complex)
         full[sweep.active] = np.asarray(x).reshape(sweep.active.size, k)
         for j in range(k):
-            out["fe_power"][i, j] = wet_surface_power(coupled, full[:, j], omega)
-            u, _ = coupled.split(full[:, j])
+            out["wet_surface_power"][i, j] = wet_surface_power(coupled, full[:, j], omega)
+            u, p = coupled.split(full[:, j])
+            out["fe_power"][i, j] = (out["wet_surface_power"][i, j] if outgoing is None
+                                     else float(outgoing.power(p, omega)))
             v = 1j * omega * np.asarray(ub.interpolate(u[:ub.N]))  # (3, f, q)
             vn = np.einsum("ifq,ifq->fq", v, body.normals)
             translation, rotation, residual = body.rigid_fit(v)
@@ -770,4 +788,5 @@ def low_frequency_power(sweep: CoupledSweep, frequencies_hz: Sequence[float] | n
     return LowFrequencyPower(
         frequencies_hz=freqs, drives=drives, configuration=configuration,
         volume_velocity=q, ka=np.array([body.ka(2.0 * np.pi * f) for f in freqs]),
-        centre_of_mass=centre_of_mass, body=body, **vectors, **out)
+        centre_of_mass=centre_of_mass, body=body, power_method=power_method, **vectors,
+        **out)
