@@ -114,6 +114,16 @@ def _prism_tets(tri: np.ndarray, n_surface: int, layer: int) -> np.ndarray:
     ])
 
 
+def _sphere_radii(radius: float, fluid_radius: float) -> tuple[float, float]:
+    """``a`` and ``R``, checked: both positive, ``R > a``."""
+    a = check.positive("radius", radius)
+    big_r = check.positive("fluid_radius", fluid_radius)
+    if big_r <= a:
+        raise ValueError(f"fluid_radius={fluid_radius!r} is not allowed: the fluid must enclose "
+                         f"the sphere, so it must exceed radius={radius!r}")
+    return a, big_r
+
+
 def build_sphere_mesh(
     path: str | os.PathLike[str],
     *,
@@ -161,11 +171,7 @@ def build_sphere_mesh(
         edge midpoints, so every element is straight-sided and every spherical surface a
         polyhedron, as in meshes whose generator does not curve elements.
     """
-    a = check.positive("radius", radius)
-    big_r = check.positive("fluid_radius", fluid_radius)
-    if big_r <= a:
-        raise ValueError(f"fluid_radius={fluid_radius!r} is not allowed: the fluid must enclose "
-                         f"the sphere, so it must exceed radius={radius!r}")
+    a, big_r = _sphere_radii(radius, fluid_radius)
     pml_thickness = check.non_negative("pml_thickness", pml_thickness)
     fluid_layers = int(check.positive("fluid_layers", fluid_layers))
     if fluid_layers < 2:
@@ -310,11 +316,7 @@ def build_unstructured_sphere_mesh(
     Groups: volumes ``fluid``, ``pml``; surfaces ``wet_surface``, ``fluid_pml_interface``,
     ``pml_outer`` (no control surface).
     """
-    a = check.positive("radius", radius)
-    big_r = check.positive("fluid_radius", fluid_radius)
-    if big_r <= a:
-        raise ValueError(f"fluid_radius={fluid_radius!r} is not allowed: must exceed "
-                         f"radius={radius!r}")
+    a, big_r = _sphere_radii(radius, fluid_radius)
     thick = check.positive("pml_thickness", pml_thickness)
     h = check.positive("size", size)
     h_wet = h if surface_size is None else check.positive("surface_size", surface_size)
