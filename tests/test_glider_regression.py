@@ -11,7 +11,9 @@ right-hand sides, RMS acceleration): 12 factorisations of 26.5 k and 44.4 k unkn
 its own.
 The paper's values were measured before the damping, the drives and the buoyancy were
 added, and the paper's options still reproduce them: the new options change nothing when
-they are set to the paper's.
+they are set to the paper's. The water values were regenerated for the PML's coordinate
+map (docs/pml.md) and the outgoing-wave power (docs/low_frequency_power.md): wing levels in
+water moved by at most 0.031 dB, sound power levels by up to 1.2 dB; in vacuo nothing moved.
 
 Tolerances, and why:
 
