@@ -27,6 +27,7 @@ and the point.
 from __future__ import annotations
 
 import ast
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -40,7 +41,7 @@ __all__ = ["Expression", "parse_expression", "NAMES", "CONSTANTS", "FUNCTIONS", 
 #: The coordinates an expression may use.
 NAMES: tuple[str, ...] = ("x", "y", "z", "r", "theta", "phi")
 #: The named constants.
-CONSTANTS: dict[str, float] = {"pi": float(np.pi), "e": float(np.e)}
+CONSTANTS: dict[str, float] = {"pi": math.pi, "e": math.e}
 #: The functions an expression may call: name -> (NumPy function, number of arguments).
 FUNCTIONS: dict[str, tuple[Callable[..., Any], int]] = {
     "sin": (np.sin, 1), "cos": (np.cos, 1), "tan": (np.tan, 1),
