@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .loads import load_type
+from .loads import load_type, nearest_node
 from .schema import Case, CaseError, FluidSpec, PMLSpec
 
 __all__ = ["mesh_groups", "group_references", "check_groups", "element_mask",
@@ -192,30 +192,3 @@ def check_touch(mesh, name: str, key: str, mask: np.ndarray, what: str) -> None:
     if not ok.all():
         raise CaseError(f"{key}: {int((~ok).sum())} of the {facets.size} facets of surface "
                         f"{name!r} touch no {what} element")
-
-
-def nearest_node(mesh, mask: np.ndarray, position, key: str) -> tuple[int, float, float]:
-    """The vertex of the elements ``mask`` nearest to ``position`` (m), its distance and
-    the longest edge of the elements of ``mask`` that meet at it.
-
-    Raises
-    ------
-    CaseError
-        On ``key`` if the node is farther from the position than that edge: the position
-        is not on (or in) those elements.
-    """
-    point = np.asarray(position, dtype=float).reshape(3)
-    vertices = np.unique(mesh.t[:, mask])
-    distances = np.linalg.norm(mesh.p[:, vertices] - point[:, None], axis=0)
-    i = int(np.argmin(distances))
-    node, distance = int(vertices[i]), float(distances[i])
-    around = mesh.t[:, mask & np.any(mesh.t == node, axis=0)]
-    x = mesh.p[:, around]  # (3, 4, elements)
-    edge = max(float(np.linalg.norm(x[:, a] - x[:, b], axis=0).max())
-               for a, b in ((0, 1), (1, 2), (0, 2), (0, 3), (1, 3), (2, 3)))
-    if distance > edge:
-        raise CaseError(f"{key}={[float(c) for c in point]} is not allowed: the nearest node "
-                        f"of the structure, at {[round(float(c), 6) for c in mesh.p[:, node]]}"
-                        f", is {distance:.4g} m away, farther than the longest edge of its "
-                        f"elements ({edge:.4g} m); a point force acts on the structure")
-    return node, distance, edge

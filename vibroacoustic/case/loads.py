@@ -42,7 +42,7 @@ if TYPE_CHECKING:
     from ..system import AcousticModel, AffineLoad, Coefficient, CoupledModel, StructuralModel
 
 __all__ = ["LoadType", "ModelParts", "LOAD_TYPES", "load_type", "parse_load",
-           "describe_load", "LOAD_GROUPS"]
+           "describe_load", "LOAD_GROUPS", "nearest_node"]
 
 #: What the name of a ``[loads.<name>]`` table is, by :attr:`LoadType.group`.
 LOAD_GROUPS = ("surface", "volume", "point")
@@ -348,8 +348,6 @@ def _body_force_terms(model: ModelParts, load: LoadSpec) -> LoadTerms:
 
 def _point_node(model: ModelParts, load: LoadSpec) -> tuple[int, float]:
     """The structure's node nearest to the point force's position, and its distance."""
-    from .checks import nearest_node
-
     structure = model.structure
     assert structure is not None and load.position is not None
     solid = np.zeros(structure.mesh.nelements, dtype=bool)
@@ -448,3 +446,30 @@ def describe_load(model: ModelParts, load: LoadSpec) -> dict[str, Any]:
     if entry.describe is not None:
         out.update(entry.describe(model, load))
     return out
+
+
+def nearest_node(mesh, mask: np.ndarray, position, key: str) -> tuple[int, float, float]:
+    """The vertex of the elements ``mask`` nearest to ``position`` (m), its distance and
+    the longest edge of the elements of ``mask`` that meet at it.
+
+    Raises
+    ------
+    CaseError
+        On ``key`` if the node is farther from the position than that edge: the position
+        is not on (or in) those elements.
+    """
+    point = np.asarray(position, dtype=float).reshape(3)
+    vertices = np.unique(mesh.t[:, mask])
+    distances = np.linalg.norm(mesh.p[:, vertices] - point[:, None], axis=0)
+    i = int(np.argmin(distances))
+    node, distance = int(vertices[i]), float(distances[i])
+    around = mesh.t[:, mask & np.any(mesh.t == node, axis=0)]
+    x = mesh.p[:, around]  # (3, 4, elements)
+    edge = max(float(np.linalg.norm(x[:, a] - x[:, b], axis=0).max())
+               for a, b in ((0, 1), (1, 2), (0, 2), (0, 3), (1, 3), (2, 3)))
+    if distance > edge:
+        raise CaseError(f"{key}={[float(c) for c in point]} is not allowed: the nearest node "
+                        f"of the structure, at {[round(float(c), 6) for c in mesh.p[:, node]]}"
+                        f", is {distance:.4g} m away, farther than the longest edge of its "
+                        f"elements ({edge:.4g} m); a point force acts on the structure")
+    return node, distance, edge

@@ -91,7 +91,6 @@ import logging
 import math
 import warnings
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.sparse as sp
@@ -104,9 +103,6 @@ from ..mesh import facet_sides
 from ..physics.acoustics import helmholtz_mass_form, helmholtz_stiffness_form
 from ..system.acoustic import AcousticModel, robust_mapping
 
-if TYPE_CHECKING:
-    from .reduced import ReducedOutgoingPower
-
 __all__ = [
     "DEGREE_MARGIN",
     "DERIVATIVES",
@@ -114,6 +110,7 @@ __all__ = [
     "PROJECTIONS",
     "OutgoingField",
     "OutgoingWavePower",
+    "ReducedOutgoingPower",
     "default_degree",
     "mode_degrees",
     "outgoing_amplitudes",
@@ -560,9 +557,7 @@ class OutgoingWavePower:
     def reduced(self, pressure_basis: np.ndarray) -> ReducedOutgoingPower:
         """The same power from reduced coordinates of ``pressure_basis`` (the pressure
         rows ``(n_dofs, k)`` of a reduced basis):
-        :class:`~vibroacoustic.post.reduced.ReducedOutgoingPower`."""
-        from .reduced import ReducedOutgoingPower
-
+        :class:`ReducedOutgoingPower`."""
         return ReducedOutgoingPower(self, pressure_basis)
 
 
@@ -642,3 +637,50 @@ def _inner_elements(mesh, trace: FacetBasis, rhat: np.ndarray) -> np.ndarray:
         raise ValueError("the elements at the surface do not split into an inside and an "
                          "outside: it is not a closed surface of the mesh")
     return touching[np.isin(label, inside_labels)]
+
+
+class ReducedOutgoingPower:
+    """``W_out`` of ``p = V y`` from the reduced coordinates ``y``.
+
+    The modes of the basis columns are formed once, ``Pi B V`` for each of the moment
+    matrices ``B`` (``M x k`` each); a frequency is then two or three ``M x k`` products
+    and ``M`` mode factors, with no ``n``-sized vector.
+
+    Parameters
+    ----------
+    outgoing : vibroacoustic.post.outgoing.OutgoingWavePower
+    pressure_basis : ndarray, shape (n_dofs, k)
+        Pressure rows of the reduced basis, the model's numbering.
+    """
+
+    def __init__(self, outgoing: OutgoingWavePower, pressure_basis: np.ndarray) -> None:
+        basis = np.asarray(pressure_basis)
+        if basis.ndim != 2:
+            raise ValueError(f"pressure_basis.shape={basis.shape} is not allowed: must be "
+                             "(n_dofs, k)")
+        self.outgoing = outgoing
+        pi = outgoing.projector
+        self.pressure_modes = real_product(pi, real_product(outgoing.pressure_moments, basis))
+        if outgoing.derivative == "gradient":
+            self.stiffness_modes = real_product(pi, real_product(outgoing.gradient_moments,
+                                                                 basis))
+            self.mass_modes = np.zeros_like(self.stiffness_modes)
+        else:
+            self.stiffness_modes = real_product(pi, real_product(outgoing.flux_stiffness,
+                                                                 basis))
+            self.mass_modes = real_product(pi, real_product(outgoing.flux_mass, basis))
+
+    def __call__(self, y: np.ndarray, omega: float) -> float | np.ndarray:
+        """``W_out`` in watts; ``y`` of shape ``(k,)`` (a float) or ``(k, r)`` (``(r,)``)."""
+        y = np.asarray(y)
+        k2 = self.outgoing.wavenumber(omega) ** 2
+        pressure, stiffness, mass = (_product(m, y) for m in (
+            self.pressure_modes, self.stiffness_modes, self.mass_modes))
+        return self.outgoing.power_from_modes(pressure, stiffness - k2 * mass, omega)
+
+
+def _product(matrix: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """``matrix @ y`` in one BLAS product (a real and a complex operand are not mixed)."""
+    if np.iscomplexobj(matrix):
+        return matrix @ y.astype(complex, copy=False)
+    return real_product(matrix, y)

@@ -32,11 +32,10 @@ from skfem import FacetBasis
 
 from ..system.acoustic import robust_mapping
 from .acceleration import SurfaceAcceleration, SurfaceAverages, interpolate_columns
-from .outgoing import real_product
+from .outgoing import ReducedOutgoingPower, real_product
 
 if TYPE_CHECKING:
     from ..system.coupled import CoupledModel
-    from .outgoing import OutgoingWavePower
 
 __all__ = ["ReducedOutgoingPower", "ReducedSurfaceAcceleration", "ReducedWetSurfacePower"]
 
@@ -114,46 +113,6 @@ class ReducedWetSurfacePower:
         yk = y.reshape(y.shape[0], -1)
         power = 0.5 * omega * np.imag(np.einsum("jr,jl,lr->r", yk, self.matrix, np.conj(yk)))
         return float(power[0]) if y.ndim == 1 else power
-
-
-class ReducedOutgoingPower:
-    """``W_out`` of ``p = V y`` from the reduced coordinates ``y``.
-
-    The modes of the basis columns are formed once, ``Pi B V`` for each of the moment
-    matrices ``B`` (``M x k`` each); a frequency is then two or three ``M x k`` products
-    and ``M`` mode factors, with no ``n``-sized vector.
-
-    Parameters
-    ----------
-    outgoing : vibroacoustic.post.outgoing.OutgoingWavePower
-    pressure_basis : ndarray, shape (n_dofs, k)
-        Pressure rows of the reduced basis, the model's numbering.
-    """
-
-    def __init__(self, outgoing: OutgoingWavePower, pressure_basis: np.ndarray) -> None:
-        basis = np.asarray(pressure_basis)
-        if basis.ndim != 2:
-            raise ValueError(f"pressure_basis.shape={basis.shape} is not allowed: must be "
-                             "(n_dofs, k)")
-        self.outgoing = outgoing
-        pi = outgoing.projector
-        self.pressure_modes = real_product(pi, real_product(outgoing.pressure_moments, basis))
-        if outgoing.derivative == "gradient":
-            self.stiffness_modes = real_product(pi, real_product(outgoing.gradient_moments,
-                                                                 basis))
-            self.mass_modes = np.zeros_like(self.stiffness_modes)
-        else:
-            self.stiffness_modes = real_product(pi, real_product(outgoing.flux_stiffness,
-                                                                 basis))
-            self.mass_modes = real_product(pi, real_product(outgoing.flux_mass, basis))
-
-    def __call__(self, y: np.ndarray, omega: float) -> float | np.ndarray:
-        """``W_out`` in watts; ``y`` of shape ``(k,)`` (a float) or ``(k, r)`` (``(r,)``)."""
-        y = np.asarray(y)
-        k2 = self.outgoing.wavenumber(omega) ** 2
-        pressure, stiffness, mass = (_product(m, y) for m in (
-            self.pressure_modes, self.stiffness_modes, self.mass_modes))
-        return self.outgoing.power_from_modes(pressure, stiffness - k2 * mass, omega)
 
 
 def _product(matrix: np.ndarray, y: np.ndarray) -> np.ndarray:
