@@ -37,6 +37,7 @@ from geometry.spheres import (  # noqa: E402
     sphere_normal_from,
 )
 from meshes import straighten  # noqa: E402
+from test_pml_meshes import _velocity  # noqa: E402
 from vibroacoustic.materials import AIR, WATER  # noqa: E402
 from vibroacoustic.mesh.loader import load_mesh  # noqa: E402
 from vibroacoustic.physics.acoustics import PMLProfile  # noqa: E402
@@ -50,16 +51,6 @@ KINDS = ("layered-curved", "layered-straight-pml", "unstructured-curved",
 #: (mode n, frequencies in Hz)
 CASES = ((0, (100.0, 600.0, 2000.0)), (1, (100.0, 150.0, 500.0, 2000.0)),
          (2, (1000.0, 2000.0)))
-
-
-def _velocity(n):
-    if n == 0:
-        return 1.0
-
-    def vn(x, normal):
-        c = x[2] / np.linalg.norm(x, axis=0)
-        return c if n == 1 else 0.5 * (3 * c ** 2 - 1)
-    return vn
 
 
 def mesh_of(kind: str, folder: Path):

@@ -59,3 +59,17 @@ def straighten(mesh: MeshTet2, subdomains=None) -> MeshTet2:
     ends = mesh.edges[:, edges]
     doflocs[:, n_vertices + edges] = 0.5 * (mesh.doflocs[:, ends[0]] + mesh.doflocs[:, ends[1]])
     return dataclasses.replace(mesh, doflocs=doflocs)
+
+
+def example_shell_mesh(path) -> None:
+    """Write the example's sphere-shell mesh to ``path`` with the example's own script
+    (``examples/make_shell_mesh.py``), as a user would build it."""
+    import importlib.util
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parent.parent / "examples" / "make_shell_mesh.py"
+    spec = importlib.util.spec_from_file_location("make_shell_mesh", script)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    module.make_shell_mesh(path)

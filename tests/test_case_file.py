@@ -12,7 +12,6 @@ radiation impedance for the shell).
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import json
 import shutil
 from pathlib import Path
@@ -21,6 +20,7 @@ import numpy as np
 import pytest
 
 from exact.spheres import elastic_shell_response, pulsating_sphere_impedance, radiating_sphere_power
+from meshes import example_shell_mesh
 from vibroacoustic.case import CaseError, load_case, solve_case
 from vibroacoustic.cli import main
 from vibroacoustic.materials import ALUMINIUM, WATER
@@ -42,12 +42,8 @@ def _shell_exact(frequency_hz, fluid_density=WATER.density):
 @pytest.fixture(scope="module")
 def folder(tmp_path_factory):
     """A folder with the example's mesh (built by the example's own script)."""
-    spec = importlib.util.spec_from_file_location("make_shell_mesh",
-                                                  EXAMPLES / "make_shell_mesh.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
     out = tmp_path_factory.mktemp("case")
-    module.make_shell_mesh(out / "shell.msh")
+    example_shell_mesh(out / "shell.msh")
     return out
 
 

@@ -15,18 +15,17 @@ Meshes:
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from exact.spheres import radiating_sphere_power
+from meshes import example_shell_mesh
 from vibroacoustic.case import CaseError, load_case, solve_case
 from vibroacoustic.case.expressions import parse_expression
 from vibroacoustic.materials import ALUMINIUM, WATER
 
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 A, H = 0.1, 0.01  # sphere radius and shell wall, m (examples/make_shell_mesh.py)
 L, W = 1.0, 0.1  # box length and width, m
 RHO_BAR, E_BAR = 2700.0, 7.0e10  # the bar's density and Young's modulus (Poisson ratio 0)
@@ -35,12 +34,8 @@ RHO_BAR, E_BAR = 2700.0, 7.0e10  # the bar's density and Young's modulus (Poisso
 @pytest.fixture(scope="module")
 def folder(tmp_path_factory):
     """A folder with the example's sphere mesh ``shell.msh`` and the box ``box.msh``."""
-    spec = importlib.util.spec_from_file_location("make_shell_mesh",
-                                                  EXAMPLES / "make_shell_mesh.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
     out = tmp_path_factory.mktemp("loads")
-    module.make_shell_mesh(out / "shell.msh")
+    example_shell_mesh(out / "shell.msh")
     _box_mesh(out / "box.msh")
     return out
 

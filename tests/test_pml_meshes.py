@@ -17,7 +17,7 @@ Bayliss-Turkel termination in the stretched coordinate. Exact powers: the outgoi
 
 The power of the dipole and quadrupole amplifies near-field error by ``~2/(ka)^3`` and
 ``(ka)^-5`` (DESIGN.md): 3e4 for the dipole at 100 Hz in water, which is why its tolerance
-there is wider; the same layered mesh curved gives -0.105 dB there (mesh resolution).
+there is wider; the same layered mesh curved gives -0.103 dB there (mesh resolution).
 """
 
 from __future__ import annotations
@@ -105,7 +105,7 @@ STRAIGHT_LAYERED = [
 def test_straight_sided_layers(straight_layered, medium, frequency_hz, tolerances):
     """Power of each mode n within tol of the closed form on a straight-sided PML (0.05 dB;
     0.2 dB for the dipole at 100 Hz in water, where the curved version of the same mesh
-    gives -0.105 dB: its resolution, not the layer's shape)."""
+    gives -0.103 dB: its resolution, not the layer's shape)."""
     errors = _errors_db(straight_layered[medium], tolerances, frequency_hz)
     for n, tol in tolerances.items():
         assert abs(errors[n]) < tol, (n, errors[n])
