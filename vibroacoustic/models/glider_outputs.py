@@ -63,7 +63,8 @@ class GliderOutputs:
     surface_average : {"rms", "mean_abs"}, optional
         Which surface average of ``|a|`` the ``accel`` output is (default ``rms``).
     power_method : {"wet_surface", "outgoing"}, optional
-        What the ``power`` output is (:data:`POWER_METHODS`; default ``wet_surface``).
+        What the ``power`` output is (:data:`POWER_METHODS`; default ``outgoing``, as in
+        :class:`~vibroacoustic.models.glider.GliderSweep`).
         ``outgoing`` reads the pressure on the mesh's ``fluid_pml_interface`` (a sphere
         about the acoustic model's centre), with the harmonics up to the degree its nodes
         resolve (:func:`~vibroacoustic.post.outgoing.surface_degree`: 21 on the coarse
@@ -72,7 +73,7 @@ class GliderOutputs:
 
     def __init__(self, n_full: int, active: np.ndarray, response: SurfaceAcceleration,
                  coupled: Any, surface_average: str = "rms",
-                 power_method: str = "wet_surface") -> None:
+                 power_method: str = "outgoing") -> None:
         if surface_average not in SURFACE_AVERAGES:
             raise ValueError(f"surface_average={surface_average!r} is not allowed: must be "
                              f"one of {list(SURFACE_AVERAGES)}")

@@ -32,7 +32,7 @@ from skfem import FacetBasis
 
 from ..system.acoustic import robust_mapping
 from .acceleration import SurfaceAcceleration, SurfaceAverages, interpolate_columns
-from .outgoing import ReducedOutgoingPower, real_product
+from .outgoing import ReducedOutgoingPower
 
 if TYPE_CHECKING:
     from ..system.coupled import CoupledModel
@@ -113,10 +113,3 @@ class ReducedWetSurfacePower:
         yk = y.reshape(y.shape[0], -1)
         power = 0.5 * omega * np.imag(np.einsum("jr,jl,lr->r", yk, self.matrix, np.conj(yk)))
         return float(power[0]) if y.ndim == 1 else power
-
-
-def _product(matrix: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """``matrix @ y`` in one BLAS product (a real and a complex operand are not mixed)."""
-    if np.iscomplexobj(matrix):
-        return matrix @ y.astype(complex, copy=False)
-    return real_product(matrix, y)
