@@ -278,13 +278,7 @@ class GliderSweep:
         lower, upper = self.glider.bounding_box
         centre, radius = self.fluid_domain.sphere(lower, upper)
         thickness = self.fluid_domain.pml_thickness
-        # The mesh's sphere is polygonal: check the nominal radii against its vertices.
-        pml_vertices = np.unique(self.mesh.t[:, self.mesh.subdomains[names.PML]])
-        r = np.linalg.norm(self.mesh.p[:, pml_vertices] - np.asarray(centre)[:, None], axis=0)
-        if abs(r.min() - radius) > 0.05 * thickness or \
-                abs(r.max() - radius - thickness) > 0.05 * thickness:
-            raise RuntimeError(f"the mesh's PML spans r = {r.min():.4g} .. {r.max():.4g} m, "
-                               f"expected {radius:.4g} .. {radius + thickness:.4g} m")
+        # AcousticModel checks the nominal radii against the mesh's PML vertices.
         fluid = self.fluid_domain.material
         self.pml = PMLProfile(radius, thickness, fluid.sound_speed, absorption=absorption,
                               sublayers=None if sublayers is None else int(sublayers))

@@ -315,12 +315,13 @@ class AcousticModel:
         return terms, t0, m0
 
     def _check_pml_radii(self, pml: PMLProfile, points: np.ndarray) -> None:
-        """The layer's vertices must span ``R .. R + L`` about the centre (to 5 % of ``L``):
-        otherwise the profile is not that of the mesh."""
+        """The layer's vertices must span ``R .. R + L`` about the centre (both ends to 5 %
+        of ``L``; the spheres are polyhedral): otherwise the profile is not that of the
+        mesh."""
         r = np.linalg.norm(points - self.centre[:, None], axis=0)
         lo, hi = pml.inner_radius, pml.inner_radius + pml.thickness
         slack = 0.05 * pml.thickness
-        if r.min() < lo - slack or r.max() > hi + slack or r.max() < hi - slack:
+        if abs(r.min() - lo) > slack or abs(r.max() - hi) > slack:
             raise ValueError(f"the PML elements span r = {r.min():.4g} .. {r.max():.4g} m about "
                              f"{self.centre.tolist()}, but the profile is for {lo:.4g} .. "
                              f"{hi:.4g} m: is the PML profile's inner_radius/thickness (or the "
