@@ -30,7 +30,7 @@ from . import _validate as check
 from ._gmsh import GmshError
 from ._media import AcousticMedium
 
-__all__ = ["FluidDomain", "add_fluid_domain", "enclosing_sphere"]
+__all__ = ["FluidDomain", "add_fluid_domain", "add_box_fluid_domain", "enclosing_sphere"]
 
 
 @dataclass(frozen=True)
@@ -147,3 +147,53 @@ def add_fluid_domain(
             f"expected one each (does the structure cross the fluid sphere?)"
         )
     return fluid_tags, pml_tags, (centre, radius)
+
+
+def add_box_fluid_domain(
+    envelope: list[int],
+    lower: tuple[float, float, float],
+    upper: tuple[float, float, float],
+    *,
+    clearance: float,
+    pml_thickness: float,
+) -> tuple[list[int], list[int], tuple[tuple[float, ...], tuple[float, ...]]]:
+    """Add a box of fluid and a box-shell PML (a Cartesian layer,
+    :class:`vibroacoustic.physics.box_pml.BoxPMLProfile`) to the current OCC model (not
+    synchronised).
+
+    Parameters
+    ----------
+    envelope : list of int
+        OCC volumes whose union is the space the structure takes up; consumed.
+    lower, upper : tuple of float
+        The structure's bounding box, m.
+    clearance : float
+        Distance from that box to the fluid/PML interface on every side, m (> 0).
+    pml_thickness : float
+        The layer's thickness on every side, m (> 0).
+
+    Returns
+    -------
+    fluid, pml : list of int
+        OCC volume tags.
+    box : tuple
+        ``(lower, upper)`` corners of the fluid/PML interface, m.
+    """
+    gap = check.positive("clearance", clearance)
+    thick = check.positive("pml_thickness", pml_thickness)
+    lo = tuple(float(a) - gap for a in lower)
+    hi = tuple(float(b) + gap for b in upper)
+    occ = gmsh.model.occ
+    size = [b - a for a, b in zip(lo, hi)]
+    inner = occ.addBox(*lo, *size)
+    outer = occ.addBox(*(a - thick for a in lo), *(s + 2 * thick for s in size))
+    pml, _ = occ.cut([(3, outer)], [(3, inner)], removeTool=False)
+    fluid, _ = occ.cut([(3, inner)], [(3, t) for t in envelope])
+    fluid_tags = [t for d, t in fluid if d == 3]
+    pml_tags = [t for d, t in pml if d == 3]
+    if len(pml_tags) != 1 or len(fluid_tags) != 1:
+        raise GmshError(
+            f"box fluid construction gave {len(fluid_tags)} fluid and {len(pml_tags)} PML "
+            "volumes; expected one each (does the structure cross the fluid box?)"
+        )
+    return fluid_tags, pml_tags, (lo, hi)

@@ -36,6 +36,7 @@ import numpy as np
 
 from . import _validate as check
 from . import names
+from .fluid import add_box_fluid_domain
 from ._gmsh import (GmshError, add_physical, gmsh_session, straighten_inverted_tetrahedra,
                     write_msh)
 
@@ -50,6 +51,7 @@ __all__ = [
     "layer_radii",
     "build_sphere_mesh",
     "build_unstructured_sphere_mesh",
+    "build_sphere_in_box_mesh",
 ]
 
 SHELL = "shell"
@@ -364,6 +366,72 @@ def build_unstructured_sphere_mesh(
             gmsh.model.mesh.setOrder(2)
             if curved:
                 straighten_inverted_tetrahedra()
+        out = write_msh(path)
+    if not out.exists():
+        raise GmshError(f"{out} was not written")
+    return out
+
+
+def build_sphere_in_box_mesh(
+    path: str | os.PathLike[str],
+    *,
+    radius: float,
+    clearance: float,
+    pml_thickness: float,
+    size: float,
+    surface_size: float | None = None,
+    order: int = 2,
+) -> Path:
+    """Write an unstructured mesh of a rigid sphere in a box of fluid and a box-shell PML.
+
+    The fluid/PML interface is the cube ``|x_i| <= a + clearance``, the outer wall the cube
+    ``pml_thickness`` larger (:func:`geometry.fluid.add_box_fluid_domain`); gmsh's Delaunay
+    tetrahedra of edge ``size`` (``surface_size`` on the sphere, graded outward), curved on
+    the sphere (``order=2``). Groups as :func:`build_unstructured_sphere_mesh`.
+    """
+    a = check.positive("radius", radius)
+    h = check.positive("size", size)
+    h_wet = h if surface_size is None else check.positive("surface_size", surface_size)
+    if order not in (1, 2):
+        raise ValueError(f"order={order!r} is not allowed: 1 or 2")
+    with gmsh_session("sphere_in_box"):
+        occ = gmsh.model.occ
+        ball = occ.addSphere(0, 0, 0, a)
+        fluid, pml, (lo, hi) = add_box_fluid_domain(
+            [ball], (-a, -a, -a), (a, a, a), clearance=clearance, pml_thickness=pml_thickness)
+        _, children = occ.fragment([(3, t) for t in fluid], [(3, t) for t in pml])
+        fluid = [t for _, t in children[0]]
+        pml = [t for _, t in children[1]]
+        occ.synchronize()
+        wet, interface, outer = [], [], []
+        faces = gmsh.model.getBoundary([(3, t) for t in fluid + pml], combined=False,
+                                       oriented=False)
+        for tag in sorted({t for _, t in faces}):
+            bb = np.asarray(gmsh.model.getBoundingBox(2, tag))
+            reach = np.abs(bb).max()
+            (wet if reach < a * 1.01 else interface if reach < hi[0] * 1.001 else outer).append(tag)
+        add_physical(3, fluid, names.FLUID)
+        add_physical(3, pml, names.PML)
+        add_physical(2, wet, names.WET_SURFACE)
+        add_physical(2, interface, names.FLUID_PML_INTERFACE)
+        add_physical(2, outer, names.PML_OUTER)
+        field = gmsh.model.mesh.field
+        dist = field.add("Distance")
+        field.setNumbers(dist, "SurfacesList", wet)
+        ramp = field.add("Threshold")
+        field.setNumber(ramp, "InField", dist)
+        field.setNumber(ramp, "SizeMin", h_wet)
+        field.setNumber(ramp, "SizeMax", h)
+        field.setNumber(ramp, "DistMin", 0.0)
+        field.setNumber(ramp, "DistMax", float(clearance))
+        field.setAsBackgroundMesh(ramp)
+        gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
+        gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
+        gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
+        gmsh.model.mesh.generate(3)
+        if order == 2:
+            gmsh.model.mesh.setOrder(2)
+            straighten_inverted_tetrahedra()
         out = write_msh(path)
     if not out.exists():
         raise GmshError(f"{out} was not written")

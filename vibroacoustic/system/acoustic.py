@@ -50,6 +50,7 @@ from skfem.mesh import Mesh
 from ..materials import FluidMaterial
 from ..mesh import facet_sides
 from ..mesh.mapping import robust_mapping
+from ..physics.box_pml import BoxPMLProfile
 from ..physics.acoustics import (
     PMLProfile,
     StretchInterpolant,
@@ -83,7 +84,7 @@ logger = logging.getLogger(__name__)
 MIN_ELEMENTS_PER_WAVELENGTH = 3.0
 
 
-def _pml_coefficient(name: str, kind: str, pml: PMLProfile, *parameters: float
+def _pml_coefficient(name: str, kind: str, pml: PMLProfile | BoxPMLProfile, *parameters: float
                      ) -> Coefficient:
     """A PML coefficient of ``kind``
     (:data:`~vibroacoustic.system.coefficients.COEFFICIENT_KINDS`): the stretch's ``alpha``
@@ -193,7 +194,8 @@ class AcousticModel:
     """
 
     def __init__(self, mesh: Mesh, fluid: FluidMaterial, fluid_subdomains: Sequence[str], *,
-                 pml_subdomains: Sequence[str] = (), pml: PMLProfile | None = None,
+                 pml_subdomains: Sequence[str] = (),
+                 pml: PMLProfile | BoxPMLProfile | None = None,
                  centre: Sequence[float] = (0.0, 0.0, 0.0),
                  absorbing_boundary: str | None = None, abc_order: int = 2,
                  abc_radius: float | None = None, pml_outer: str | None = None,
@@ -208,6 +210,13 @@ class AcousticModel:
                              "both (a PML) or neither")
         if pml_outer is not None and pml is None:
             raise ValueError(f"pml_outer={pml_outer!r} needs a PML (pml=...)")
+        if pml is not None and not isinstance(pml, (PMLProfile, BoxPMLProfile)):
+            raise ValueError(f"pml={pml!r} is not allowed: a PMLProfile (spherical layer) or "
+                             "a BoxPMLProfile (Cartesian layer)")
+        if isinstance(pml, BoxPMLProfile) and (pml_outer is None) != (pml.termination == "rigid"):
+            raise ValueError(f"pml_outer={pml_outer!r} with the box layer's termination="
+                             f"{pml.termination!r}: the plane-wave termination needs the "
+                             "outer surface group, a rigid one takes none")
         if pml_termination_order not in (1, 2):
             raise ValueError(f"pml_termination_order={pml_termination_order!r} is not "
                              "allowed: 1 or 2")
@@ -250,7 +259,12 @@ class AcousticModel:
         stiffness = helmholtz_stiffness_form.assemble(fb)
         mass = helmholtz_mass_form.assemble(fb) / c2
         terms: list[tuple[Coefficient, sp.spmatrix]] = []
-        if pml is not None:
+        if isinstance(pml, BoxPMLProfile):
+            pml_terms, pml_k, pml_m = self._assemble_box_pml(pml, c2)
+            stiffness = stiffness + pml_k
+            mass = mass + pml_m
+            terms += pml_terms
+        elif pml is not None:
             pml_terms, pml_k, pml_m = self._assemble_pml(pml, c2)
             stiffness = stiffness + pml_k
             mass = mass + pml_m
@@ -258,7 +272,9 @@ class AcousticModel:
         terms = [(ONE, stiffness), (MINUS_OMEGA_SQUARED, mass)] + terms
         if absorbing_boundary is not None:
             terms += self._assemble_abc(absorbing_boundary, abc_order, abc_radius)
-        if pml_outer is not None:
+        if pml_outer is not None and isinstance(pml, BoxPMLProfile):
+            terms += self._assemble_box_termination(pml_outer)
+        elif pml_outer is not None:
             terms += self._assemble_pml_termination(pml_outer, pml_termination_order)
         self.terms = terms
         self.assembly_time_s = time.perf_counter() - start
@@ -313,6 +329,80 @@ class AcousticModel:
         logger.info("PML: %d interpolation nodes for q in [%.4g, %.4g] 1/s (error %.1e)",
                     interp.nodes.size, float(q.min()), float(q.max()), interp.max_error)
         return terms, t0, m0
+
+    def _assemble_box_pml(self, pml: BoxPMLProfile, c2: float
+                          ) -> tuple[list[tuple[Coefficient, sp.spmatrix]], sp.spmatrix,
+                                     sp.spmatrix]:
+        """The Cartesian layer of :mod:`vibroacoustic.physics.box_pml`: ``Lambda_ii``
+        through the interpolated ``1 / (1 + beta sigma_i)`` (three matrices per node, each
+        the sum over the three directions), ``det J`` as four mass matrices."""
+        mesh, elems = self.mesh, self.pml_elements
+        p2 = Basis(mesh, self.element, intorder=self.intorder, elements=elems)
+        self._check_pml_box(pml, mesh.p[:, np.unique(mesh.t[:, elems])])
+        x = np.asarray(p2.global_coordinates())
+        w = pml.weights(x)
+        interp = StretchInterpolant.fit(0.0, pml.sigma_max, pml.frequency_shift,
+                                        pml.stretch_scale, pml.stretch_tolerance)
+        self.pml_stretch = interp
+        m0 = weighted_mass_form.assemble(p2, weight=np.ones(x.shape[1:])) / c2
+        terms: list[tuple[Coefficient, sp.spmatrix]] = [
+            (_pml_coefficient(f"-omega^2 alpha^{n}/omega^^{n}", "pml_mass", pml, n),
+             weighted_mass_form.assemble(p2, weight=weight) / c2)
+            for n, weight in enumerate(w.det, start=1)]
+        axes = [_WeightedRadialForm(p2, np.broadcast_to(np.eye(3)[i][:, None, None], x.shape))
+                for i in range(3)]
+        lagrange = [interp.weights(w.sigma[i]) for i in range(3)]
+        for k, qk in enumerate(interp.nodes):
+            for m, name in enumerate((f"omega^/(omega^+alpha q_{k})",
+                                      f"2 alpha/(omega^+alpha q_{k})",
+                                      f"alpha^2/(omega^(omega^+alpha q_{k}))")):
+                factor = (1.0, w.pair_sum, w.pair_product)[m]
+                matrix = sum(axes[i].assemble(lagrange[i][k] * (factor if m == 0
+                                                                else factor[i]))
+                             for i in range(3))
+                terms.append((_pml_coefficient(name, "pml_radial", pml, float(qk), m), matrix))
+        logger.info("box PML: %d interpolation nodes for sigma in [0, %.4g] 1/s (error %.1e)",
+                    interp.nodes.size, pml.sigma_max, interp.max_error)
+        zero = sp.csr_matrix(m0.shape)
+        return terms, zero, m0
+
+    def _assemble_box_termination(self, boundary: str) -> list[tuple[Coefficient, sp.spmatrix]]:
+        """Plane-wave condition ``d_n~ p = -ik p`` on the box layer's outer walls:
+        ``i omega / c oint s_a s_b p q dS`` with ``s_a, s_b`` the stretches along the
+        wall (Nanson's formula; :mod:`vibroacoustic.physics.box_pml`)."""
+        pml = self.pml
+        assert isinstance(pml, BoxPMLProfile)
+        fb = self.facet_basis(boundary)
+        n = np.abs(np.asarray(fb.normals))
+        if not np.allclose(n.max(axis=0), 1.0, atol=1e-6):
+            raise ValueError(f"pml_outer={boundary!r} is not on the box layer's outer walls: "
+                             "some of its facets are not normal to x, y or z")
+        axis = n.argmax(axis=0)  # (facets, points)
+        w = pml.weights(np.asarray(fb.global_coordinates()))
+        pair_sum = np.take_along_axis(w.pair_sum, axis[None], axis=0)[0]
+        pair_product = np.take_along_axis(w.pair_product, axis[None], axis=0)[0]
+        c = self.fluid.sound_speed
+        return [
+            (I_OMEGA, weighted_mass_form.assemble(fb, weight=np.ones_like(pair_sum)) / c),
+            (_pml_coefficient("i omega alpha/omega^", "pml_i_omega", pml, 1),
+             weighted_mass_form.assemble(fb, weight=2.0 * pair_sum) / c),
+            (_pml_coefficient("i omega (alpha/omega^)^2", "pml_i_omega", pml, 2),
+             weighted_mass_form.assemble(fb, weight=pair_product) / c)]
+
+    def _check_pml_box(self, pml: BoxPMLProfile, points: np.ndarray) -> None:
+        """The layer's vertices must lie between the two boxes and reach the outer walls
+        (to 5 % of ``L``): otherwise the profile is not that of the mesh."""
+        slack = 0.05 * pml.thickness
+        lo, hi = np.asarray(pml.lower)[:, None], np.asarray(pml.upper)[:, None]
+        inside = np.max(np.maximum(lo - points, points - hi), axis=0)  # < 0: inside the box
+        outer = np.max(np.maximum(pml.outer_lower[:, None] - points,
+                                  points - pml.outer_upper[:, None]), axis=0)
+        if inside.min() < -slack or outer.max() > slack or outer.max() < -slack:
+            raise ValueError(f"the PML elements do not fill the box layer {list(pml.lower)} .. "
+                             f"{list(pml.upper)} m, {pml.thickness:.4g} m thick: their vertices "
+                             f"reach {-inside.min():.4g} m inside the inner box and "
+                             f"{outer.max():.4g} m beyond the outer one; are the profile's "
+                             "lower/upper/thickness those of the mesh?")
 
     def _check_pml_radii(self, pml: PMLProfile, points: np.ndarray) -> None:
         """The layer's vertices must span ``R .. R + L`` about the centre (both ends to 5 %
