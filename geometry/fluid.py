@@ -30,12 +30,16 @@ from . import _validate as check
 from ._gmsh import GmshError
 from ._media import AcousticMedium
 
-__all__ = ["FluidDomain", "add_fluid_domain", "add_box_fluid_domain", "enclosing_sphere"]
+__all__ = ["SHAPES", "FluidDomain", "add_fluid_domain", "add_box_fluid_domain", "enclosing_sphere"]
+
+
+#: Shapes of the fluid domain: a sphere with a spherical PML, or a box with a Cartesian one.
+SHAPES = ("sphere", "box")
 
 
 @dataclass(frozen=True)
 class FluidDomain:
-    """A spherical fluid domain with a PML shell.
+    """A fluid domain with a PML: a sphere and a spherical shell, or a box and a box shell.
 
     Parameters
     ----------
@@ -45,17 +49,25 @@ class FluidDomain:
         the mesh (the fluid's element size).
     clearance : float, optional
         Distance from the corners of the structure's bounding box to the fluid/PML
-        interface, m (> 0, default 0.2). Ignored if ``radius`` is given.
+        interface (sphere), or from its faces (box), m (> 0, default 0.2). Ignored if
+        ``radius`` is given.
     pml_thickness : float, optional
-        Radial thickness of the PML shell, m (> 0, default 0.25).
+        Thickness of the PML shell, m (> 0, default 0.25).
     radius : float, optional
-        Radius of the fluid/PML interface, m. Must enclose the structure's bounding box.
+        Radius of the fluid/PML interface (sphere only), m. Must enclose the structure's
+        bounding box.
+    shape : {"sphere", "box"}, optional
+        ``sphere`` (default): the spherical layer, exact down to 10 Hz with its
+        Bayliss-Turkel termination; ``box``: the Cartesian layer of
+        :mod:`vibroacoustic.physics.box_pml`, which hugs a flat or elongated body with far
+        less fluid, for the band where the body is not compact (``docs/pml.md``).
     """
 
     material: AcousticMedium
     clearance: float = 0.2
     pml_thickness: float = 0.25
     radius: float | None = None
+    shape: str = "sphere"
 
     def __post_init__(self) -> None:
         if not isinstance(self.material, AcousticMedium):
@@ -68,8 +80,21 @@ class FluidDomain:
         object.__setattr__(
             self, "pml_thickness", check.positive("pml_thickness", self.pml_thickness)
         )
+        if self.shape not in SHAPES:
+            raise ValueError(f"shape={self.shape!r} is not allowed: must be one of "
+                             f"{list(SHAPES)}")
         if self.radius is not None:
+            if self.shape != "sphere":
+                raise ValueError(f"radius={self.radius!r} is not allowed with shape="
+                                 f"{self.shape!r}: a box is set by its clearance")
             object.__setattr__(self, "radius", check.positive("radius", self.radius))
+
+    def box(
+        self, lower: tuple[float, float, float], upper: tuple[float, float, float]
+    ) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """Corners of the box fluid/PML interface around a bounding box, m."""
+        gap = self.clearance
+        return (tuple(float(a) - gap for a in lower), tuple(float(b) + gap for b in upper))
 
     def sphere(
         self, lower: tuple[float, float, float], upper: tuple[float, float, float]

@@ -40,7 +40,7 @@ from ._gmsh import (
     straighten_inverted_tetrahedra,
     write_msh,
 )
-from .fluid import FluidDomain, add_fluid_domain
+from .fluid import FluidDomain, add_box_fluid_domain, add_fluid_domain
 from .glider import GliderGeometry, add_glider_volumes
 from .sizing import (
     ElasticMedium,
@@ -104,7 +104,9 @@ class MeshReport:
     sizes : dict
         Target element size per volume group, m.
     sphere : tuple or None
-        ``(centre, radius)`` of the fluid/PML interface, m.
+        ``(centre, radius)`` of a spherical fluid/PML interface, m.
+    box : tuple or None
+        ``(lower, upper)`` corners of a box fluid/PML interface, m.
     """
 
     path: Path
@@ -114,6 +116,7 @@ class MeshReport:
     seconds: float
     sizes: dict[str, float]
     sphere: tuple[tuple[float, float, float], float] | None = None
+    box: tuple[tuple[float, ...], tuple[float, ...]] | None = None
     extra: dict[str, object] = field(default_factory=dict)
 
     @property
@@ -418,6 +421,7 @@ def build_glider_mesh(
     sizes = glider_element_sizes(glider, sizing, fluid=fluid)
     start = time.perf_counter()
     sphere = None
+    box = None
     with gmsh_session("glider", threads=threads):
         occ = gmsh.model.occ
         vols = add_glider_volumes(glider)
@@ -426,7 +430,12 @@ def build_glider_mesh(
             x0, x1 = glider.hull_extent
             envelope = [occ.addCylinder(x0, 0, 0, x1 - x0, 0, 0, glider.hull_radius)]
             envelope += [t for _, t in occ.copy([(3, w) for w in vols[names.WING]])]
-            fluid_tags, pml_tags, sphere = add_fluid_domain(fluid, envelope, lower, upper)
+            if fluid.shape == "box":
+                fluid_tags, pml_tags, box = add_box_fluid_domain(
+                    envelope, lower, upper, clearance=fluid.clearance,
+                    pml_thickness=fluid.pml_thickness)
+            else:
+                fluid_tags, pml_tags, sphere = add_fluid_domain(fluid, envelope, lower, upper)
             vols[names.FLUID] = fluid_tags
             vols[names.PML] = pml_tags
         vols = _fragment(vols)
@@ -464,7 +473,7 @@ def build_glider_mesh(
         out = write_msh(path)
     seconds = time.perf_counter() - start
     vertices = nodes if sizing.element_order == 1 else _count_vertices(out)
-    report = MeshReport(out, elements, nodes, vertices, seconds, sizes, sphere,
+    report = MeshReport(out, elements, nodes, vertices, seconds, sizes, sphere, box,
                         {"straightened": straightened})
     logger.info(
         "glider mesh %s: %d tetrahedra, %d nodes, %.1f s (%s)",

@@ -107,6 +107,27 @@ def test_sphere_encloses_the_structure():
     assert c == centre and r == pytest.approx(reach + 0.3)
 
 
+def test_box_is_the_bounding_box_plus_the_clearance():
+    """The box interface lies the clearance outside every face (exact arithmetic)."""
+    lower, upper = G.bounding_box
+    lo, hi = FluidDomain(AIR, shape="box", clearance=0.05).box(lower, upper)
+    assert lo == tuple(a - 0.05 for a in lower) and hi == tuple(b + 0.05 for b in upper)
+
+
+def test_box_domain_refuses_the_outgoing_power_before_meshing(tmp_path):
+    """The outgoing-wave power needs a sphere in the fluid: GliderSweep says so, naming
+    power_method, before it builds a mesh (an empty cache stays empty)."""
+    from vibroacoustic.models.glider import GliderSweep
+
+    with pytest.raises(ValueError, match="power_method='outgoing' is not allowed with a box"):
+        GliderSweep(medium="air", fluid_domain=FluidDomain(AIR, shape="box"),
+                    cache_dir=tmp_path)
+    with pytest.raises(ValueError, match="pml_sublayers=3 is not allowed with a box"):
+        GliderSweep(medium="air", fluid_domain=FluidDomain(AIR, shape="box"),
+                    pml_sublayers=3, power_method="wet_surface", cache_dir=tmp_path)
+    assert not any(tmp_path.iterdir())
+
+
 @pytest.mark.parametrize(
     "kwargs,name",
     [
@@ -114,6 +135,8 @@ def test_sphere_encloses_the_structure():
         (dict(pml_thickness=-1.0), "pml_thickness"),
         (dict(radius=float("nan")), "radius"),
         (dict(material="water"), "material"),
+        (dict(shape="cylinder"), "shape='cylinder'"),
+        (dict(shape="box", radius=1.0), "radius=1.0 is not allowed with shape='box'"),
     ],
 )
 def test_bad_fluid_parameters(kwargs, name):

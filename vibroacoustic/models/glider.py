@@ -84,6 +84,7 @@ from geometry.sizing import MeshSizing
 
 from .. import _validate as check
 from ..materials import ALUMINIUM, MEDIA, RUBBER, FluidMaterial, SolidMaterial
+from ..physics.box_pml import BoxPMLProfile
 from ..post.acceleration import SURFACE_AVERAGES, SurfaceAcceleration
 from ..solve.frequency import (
     Checkpoints,
@@ -129,6 +130,9 @@ PAPER_OPTIONS: Mapping[str, Any] = MappingProxyType({
 #: Share of the available memory a run may fill with what it keeps; the rest is left for
 #: the sparse factorisation.
 MEMORY_FRACTION = 0.5
+#: The lowest frequency a box PML's interpolated stretch is fitted for, Hz: the box layer
+#: is for the band where the glider is not compact (``docs/pml.md``).
+BOX_PML_LOWEST_FREQUENCY_HZ = 100.0
 #: Bytes kept per frequency, configuration and drive (|a|, the complex vector, the power,
 #: the timings), with headroom for the metadata lists written from them.
 _BYTES_PER_RESULT = 256
@@ -168,7 +172,11 @@ class GliderSweep:
         ``paper``: every part aluminium, 63.1 kg
         (:mod:`vibroacoustic.models.isolation`, "Buoyancy").
     fluid_domain : geometry.fluid.FluidDomain, optional
-        Override the fluid sphere (its ``material`` must be the medium's).
+        Override the fluid sphere (its ``material`` must be the medium's); with
+        ``shape="box"`` a box of fluid and a Cartesian PML
+        (:mod:`vibroacoustic.physics.box_pml`, fitted from
+        :data:`BOX_PML_LOWEST_FREQUENCY_HZ` up), which needs
+        ``power_method="wet_surface"``.
     pml_absorption : float, optional
         One-way PML attenuation, nepers (default 4).
     pml_sublayers : int, optional
@@ -229,6 +237,14 @@ class GliderSweep:
             if self.fluid_domain.material != fluid_material:
                 raise ValueError(f"fluid_domain.material={self.fluid_domain.material!r} "
                                  f"differs from medium={medium!r}")
+        if self.fluid_domain is not None and self.fluid_domain.shape == "box":
+            if pml_sublayers is not None:
+                raise ValueError(f"pml_sublayers={pml_sublayers!r} is not allowed with a box "
+                                 "fluid domain (its layer's profile is continuous)")
+            if power_method == "outgoing":
+                raise ValueError("power_method='outgoing' is not allowed with a box fluid "
+                                 "domain: the outgoing-wave split needs a sphere in the fluid; "
+                                 "use power_method='wet_surface'")
         kwargs: dict[str, SolidMaterial] = {}
         if structure_material is not None:
             kwargs["structure"] = structure_material
@@ -247,7 +263,7 @@ class GliderSweep:
         self.structure = StructuralModel(self.mesh, first, mixed=names.ISOLATOR_VOLUMES)
         self.acoustic: AcousticModel | None = None
         self.coupled: CoupledModel | None = None
-        self.pml: PMLProfile | None = None
+        self.pml: PMLProfile | BoxPMLProfile | None = None
         if self.fluid_domain is not None:
             self._build_fluid(pml_absorption, pml_sublayers)
         self.active = self.coupled.dofs if self.coupled is not None else self.structure.dofs
@@ -278,18 +294,41 @@ class GliderSweep:
         lower, upper = self.glider.bounding_box
         centre, radius = self.fluid_domain.sphere(lower, upper)
         thickness = self.fluid_domain.pml_thickness
-        # AcousticModel checks the nominal radii against the mesh's PML vertices.
+        # AcousticModel checks the nominal radii (or box) against the mesh's PML vertices.
         fluid = self.fluid_domain.material
-        self.pml = PMLProfile(radius, thickness, fluid.sound_speed, absorption=absorption,
-                              sublayers=None if sublayers is None else int(sublayers))
-        self.centre = tuple(float(c) for c in centre)
         if not isinstance(fluid, FluidMaterial):
             raise ValueError(f"fluid_domain.material={fluid!r} is not allowed: the acoustic "
                              "model needs a vibroacoustic.materials.FluidMaterial")
+        if self.fluid_domain.shape == "box":
+            inner_lower, inner_upper = self.fluid_domain.box(lower, upper)
+            self.pml = BoxPMLProfile(inner_lower, inner_upper, thickness, fluid.sound_speed,
+                                     absorption=absorption,
+                                     lowest_frequency_hz=BOX_PML_LOWEST_FREQUENCY_HZ)
+        else:
+            self.pml = PMLProfile(radius, thickness, fluid.sound_speed, absorption=absorption,
+                                  sublayers=None if sublayers is None else int(sublayers))
+        self.centre = tuple(float(c) for c in centre)
         self.acoustic = AcousticModel(self.mesh, fluid, [names.FLUID],
                                       pml_subdomains=[names.PML], pml=self.pml,
                                       centre=centre, pml_outer=names.PML_OUTER)
         self.coupled = CoupledModel(self.structure, self.acoustic, names.WET_SURFACE)
+
+    def _pml_report(self) -> dict[str, Any] | None:
+        """The PML's parameters for the metadata."""
+        if self.pml is None:
+            return None
+        pml = self.pml
+        shape = ({"shape": "box", "lower_m": list(pml.lower), "upper_m": list(pml.upper),
+                  "termination": pml.termination,
+                  "lowest_frequency_hz": pml.lowest_frequency_hz}
+                 if isinstance(pml, BoxPMLProfile) else
+                 {"shape": "sphere", "centre_m": list(self.centre),
+                  "inner_radius_m": pml.inner_radius, "sublayers": pml.sublayers})
+        assert self.acoustic is not None
+        stretch = self.acoustic.pml_stretch
+        return {**shape, "thickness_m": pml.thickness, "absorption_np": pml.absorption,
+                "power": pml.power, "frequency_shift_rad_s": pml.frequency_shift,
+                "stretch_nodes": None if stretch is None else int(stretch.nodes.size)}
 
     @property
     def n_unknowns(self) -> int:
@@ -578,14 +617,7 @@ class GliderSweep:
                 "buoyancy": self.buoyancy_report(),
                 "fluid_domain": (None if self.fluid_domain is None
                                  else dataclasses.asdict(self.fluid_domain)),
-                "pml": (None if self.pml is None else {
-                    "centre_m": list(self.centre), "inner_radius_m": self.pml.inner_radius,
-                    "thickness_m": self.pml.thickness, "absorption_np": self.pml.absorption,
-                    "power": self.pml.power, "sublayers": self.pml.sublayers,
-                    "frequency_shift_rad_s": self.pml.frequency_shift,
-                    "stretch_nodes": (None if self.acoustic is None
-                                      or self.acoustic.pml_stretch is None
-                                      else int(self.acoustic.pml_stretch.nodes.size))}),
+                "pml": self._pml_report(),
             },
             "mesh_resolution": self.mesh_resolution().as_dict(),
             "mesh": {"file": str(self.mesh_file), "cell_type": type(mesh).__name__,

@@ -101,8 +101,8 @@ class BoxPMLProfile:
         ``1e-6``).
     """
 
-    lower: tuple[float, float, float]
-    upper: tuple[float, float, float]
+    lower: tuple[float, ...]
+    upper: tuple[float, ...]
     thickness: float
     sound_speed: float
     absorption: float = 4.0
