@@ -403,7 +403,9 @@ def build_sphere_in_box_mesh(
         fluid = [t for _, t in children[0]]
         pml = [t for _, t in children[1]]
         occ.synchronize()
-        wet, interface, outer = [], [], []
+        wet: list[int] = []
+        interface: list[int] = []
+        outer: list[int] = []
         faces = gmsh.model.getBoundary([(3, t) for t in fluid + pml], combined=False,
                                        oriented=False)
         for tag in sorted({t for _, t in faces}):

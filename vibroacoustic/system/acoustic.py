@@ -356,10 +356,8 @@ class AcousticModel:
             for m, name in enumerate((f"omega^/(omega^+alpha q_{k})",
                                       f"2 alpha/(omega^+alpha q_{k})",
                                       f"alpha^2/(omega^(omega^+alpha q_{k}))")):
-                factor = (1.0, w.pair_sum, w.pair_product)[m]
-                matrix = sum(axes[i].assemble(lagrange[i][k] * (factor if m == 0
-                                                                else factor[i]))
-                             for i in range(3))
+                factor = (np.ones_like(w.pair_sum), w.pair_sum, w.pair_product)[m]
+                matrix = sum(axes[i].assemble(lagrange[i][k] * factor[i]) for i in range(3))
                 terms.append((_pml_coefficient(name, "pml_radial", pml, float(qk), m), matrix))
         logger.info("box PML: %d interpolation nodes for sigma in [0, %.4g] 1/s (error %.1e)",
                     interp.nodes.size, pml.sigma_max, interp.max_error)
@@ -457,7 +455,7 @@ class AcousticModel:
         is compressed, not absorbed, by the layer).
         """
         pml = self.pml
-        assert pml is not None
+        assert isinstance(pml, PMLProfile)
         fb = self.facet_basis(boundary)
         r_out = pml.inner_radius + pml.thickness
         sigma_o = float(pml.integrated_sigma(r_out))
