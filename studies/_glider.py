@@ -39,6 +39,8 @@ import numpy as np
 from geometry.sizing import MeshSizing, fluid_element_size, sizing_preset
 from vibroacoustic.conventions import acceleration_level_db, insertion_loss_db
 from vibroacoustic.models.drives import DEFAULT_DRIVES, DRIVES as DRIVE_LOADS, check_drives
+from vibroacoustic.models.band_split import (box_domain, box_sizing, medium_material,
+                                             sweep_in_bands)
 from vibroacoustic.models.glider import GliderSweep, GliderSweepResult
 from vibroacoustic.models.glider_result import glider_dataset
 from vibroacoustic.models.isolation import CONFIGURATIONS, REFERENCE_CONFIGURATION
@@ -80,6 +82,11 @@ logger = logging.getLogger(__name__)
 #: resonance falls between samples; the reduced-order sweep costs about the same for it as
 #: for 41 frequencies (benchmarks/README.md).
 FREQ_HZ = np.arange(10.0, 2000.0 + 0.5, 1.0)
+
+#: Media swept in two bands, a sphere below and a box hugging the glider above
+#: (:mod:`vibroacoustic.models.band_split`): air, whose short wavelength the sphere's
+#: mesh does not resolve above a few hundred Hz.
+SPLIT_MEDIA = ("air",)
 
 #: The paper's sampling: 10 Hz, then 50-2000 Hz in 50 Hz steps (41 frequencies).
 PAPER_FREQ_HZ = np.concatenate([[10.0], np.arange(50.0, 2000.0 + 1e-9, 50.0)])
@@ -322,6 +329,10 @@ def run_media(media: Sequence[str], mesh: str, freq_hz: Sequence[float] | np.nda
     for medium in media:
         logger.info("glider sweep: %s, %s mesh, %d frequencies, drives %s", medium, mesh,
                     freq.size, list(model.drives))
+        if medium in SPLIT_MEDIA:
+            out[medium] = _run_split(medium, mesh, freq, fields_dir, snapshots_hz, options,
+                                     model)
+            continue
         sweep = GliderSweep(CONFIGURATIONS, medium=medium, sizing=medium_sizing(medium, mesh),
                             **model.sweep_options())
         limit = sweep.resolved_frequency_hz
@@ -340,6 +351,22 @@ def run_media(media: Sequence[str], mesh: str, freq_hz: Sequence[float] | np.nda
         out[medium] = result if keep.all() else _padded(result, freq, keep)
         del sweep  # its matrices, before the next medium's are assembled
     return out
+
+
+def _run_split(medium: str, mesh: str, freq: np.ndarray, fields_dir: str | Path | None,
+               snapshots_hz: Sequence[float], options: Mapping[str, Any],
+               model: GliderModel) -> GliderSweepResult:
+    """A light fluid's sweep in two bands (:mod:`vibroacoustic.models.band_split`): the
+    sphere of :func:`medium_sizing` below, the box with its fluid sized for the medium
+    above."""
+    material = medium_material(medium)
+    common = dict(configuration_names=CONFIGURATIONS, medium=medium, **model.sweep_options())
+    high = {**common, "sizing": box_sizing(mesh, material),
+            "fluid_domain": box_domain(material), "power_method": "wet_surface"}
+    low = {**common, "sizing": medium_sizing(medium, mesh)}
+    return sweep_in_bands([low, high], freq,
+                          snapshots_hz=None if fields_dir is None else snapshots_hz,
+                          snapshot_dir=fields_dir, **options)
 
 
 def _padded(result: GliderSweepResult, freq: np.ndarray, keep: np.ndarray

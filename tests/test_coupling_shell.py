@@ -192,6 +192,35 @@ def test_vtu_with_displacement_and_pressure(model, problem, tmp_path):
     assert set(back.point_data) >= {"pressure_abs", "displacement_imag"}
 
 
+@pytest.mark.parametrize("frequency_hz", [100.0, 1000.0])
+def test_one_way_coupling_is_the_in_vacuo_shell_radiating(model, frequency_hz):
+    """coupling='one_way' drops the fluid's load on the shell: its radial displacement is
+    the in-vacuo solution (the exact response with the fluid's density set to 0; within
+    1e-3, as the coupled test) and the surface pressure is the radiation of that wall
+    velocity, p = z0 i omega u with z0 = rho c ika / (1 + ika) (within 5e-3). At 1 kHz the
+    water changes the exact displacement by more than 1 % (two-way against in vacuo), so
+    the first check would fail for a two-way operator; at 100 Hz only by 1.8e-4."""
+    one_way = CoupledModel(model.structure, model.acoustic, names.WET_SURFACE,
+                           coupling="one_way")
+    x = HarmonicProblem(one_way.operator(), one_way.pressure_load(SHELL_INNER, 1.0),
+                        active_dofs=one_way.dofs).solve(frequency_hz).x
+    ur, p = wet_surface_means(one_way, x)
+    omega = 2 * np.pi * frequency_hz
+    u_vacuo, _ = elastic_shell_response(
+        inner_radius=A - H, outer_radius=A, omega=omega, internal_pressure=1.0,
+        solid_density=ALUMINIUM.density, youngs_modulus=ALUMINIUM.youngs_modulus,
+        poisson_ratio=ALUMINIUM.poisson_ratio, fluid_density=0.0,
+        sound_speed=WATER.sound_speed)
+    z0 = pulsating_sphere_impedance(radius=A, omega=omega, density=WATER.density,
+                                    sound_speed=WATER.sound_speed)
+    assert abs(ur / u_vacuo - 1) < 1e-3
+    assert abs(p / (z0 * 1j * omega * ur) - 1) < 5e-3
+    if frequency_hz >= 1000.0:
+        assert abs(_exact(frequency_hz)[0] / u_vacuo - 1) > 1e-2
+    with pytest.raises(ValueError, match="coupling='none' is not allowed"):
+        CoupledModel(model.structure, model.acoustic, names.WET_SURFACE, coupling="none")
+
+
 def test_bad_input(mesh, model):
     """A wet surface that is missing, or that does not separate structure from fluid, and
     models on different mesh objects, are refused with the name."""

@@ -84,7 +84,7 @@ from geometry.sizing import MeshSizing
 
 from .. import _validate as check
 from ..materials import ALUMINIUM, MEDIA, RUBBER, FluidMaterial, SolidMaterial
-from ..physics.box_pml import BoxPMLProfile
+from ..physics.box_pml import MIN_LAYER_WAVELENGTHS, BoxPMLProfile
 from ..post.acceleration import SURFACE_AVERAGES, SurfaceAcceleration
 from ..solve.frequency import (
     Checkpoints,
@@ -98,6 +98,7 @@ from ..solve.frequency import (
 )
 from ..solve.memory import available_memory_bytes
 from ..system.affine import AffineOperator
+from ..system.coupled import COUPLINGS
 from .drives import DEFAULT_DRIVES, DRIVES, check_drives, drive_load
 from .glider_outputs import POWER_METHODS, GliderOutputs
 from .glider_result import GliderSweepResult
@@ -130,9 +131,6 @@ PAPER_OPTIONS: Mapping[str, Any] = MappingProxyType({
 #: Share of the available memory a run may fill with what it keeps; the rest is left for
 #: the sparse factorisation.
 MEMORY_FRACTION = 0.5
-#: The lowest frequency a box PML's interpolated stretch is fitted for, Hz: the box layer
-#: is for the band where the glider is not compact (``docs/pml.md``).
-BOX_PML_LOWEST_FREQUENCY_HZ = 100.0
 #: Bytes kept per frequency, configuration and drive (|a|, the complex vector, the power,
 #: the timings), with headroom for the metadata lists written from them.
 _BYTES_PER_RESULT = 256
@@ -174,8 +172,9 @@ class GliderSweep:
     fluid_domain : geometry.fluid.FluidDomain, optional
         Override the fluid sphere (its ``material`` must be the medium's); with
         ``shape="box"`` a box of fluid and a Cartesian PML
-        (:mod:`vibroacoustic.physics.box_pml`, fitted from
-        :data:`BOX_PML_LOWEST_FREQUENCY_HZ` up), which needs
+        (:mod:`vibroacoustic.physics.box_pml`; it absorbs from
+        ``BoxPMLProfile.absorbing_from_hz`` up, see
+        :mod:`vibroacoustic.models.band_split`), which needs
         ``power_method="wet_surface"``.
     pml_absorption : float, optional
         One-way PML attenuation, nepers (default 4).
@@ -188,6 +187,10 @@ class GliderSweep:
         (:data:`~vibroacoustic.models.glider_outputs.POWER_METHODS`): the outgoing-wave
         power on the fluid/PML interface (default), which leaves out the field the
         truncation sends back, or the wet-surface power (docs/low_frequency_power.md).
+    coupling : {"two_way", "one_way"}, optional
+        How structure and fluid act on each other
+        (:class:`~vibroacoustic.system.coupled.CoupledModel`): Eq. (21) (default), or the
+        structure radiating into the fluid without its load back (a light fluid).
     cache_dir : path-like, optional
         Mesh cache folder (default :func:`geometry.cache.default_cache_dir`).
     """
@@ -201,6 +204,7 @@ class GliderSweep:
                  fluid_domain: FluidDomain | None = None,
                  pml_absorption: float = 4.0, pml_sublayers: int | None = None,
                  backend: str = "auto", power_method: str = "outgoing",
+                 coupling: str = "two_way",
                  cache_dir: str | Path | None = None) -> None:
         from geometry.cache import cached_glider_mesh
         from geometry.sizing import sizing_preset
@@ -224,6 +228,12 @@ class GliderSweep:
             raise ValueError(f"power_method={power_method!r} is not allowed: must be one of "
                              f"{list(POWER_METHODS)}")
         self.power_method = power_method
+        if coupling not in COUPLINGS:
+            raise ValueError(f"coupling={coupling!r} is not allowed: must be one of "
+                             f"{list(COUPLINGS)}")
+        if coupling != "two_way" and MEDIA[medium] is None:
+            raise ValueError(f"coupling={coupling!r} is not allowed with medium='vacuum'")
+        self.coupling = coupling
         self.backend = backend
         fluid_material = MEDIA[medium]
         self.fluid_domain: FluidDomain | None
@@ -301,9 +311,10 @@ class GliderSweep:
                              "model needs a vibroacoustic.materials.FluidMaterial")
         if self.fluid_domain.shape == "box":
             inner_lower, inner_upper = self.fluid_domain.box(lower, upper)
+            # fitted from half the band the layer absorbs in, so it can be checked below it
             self.pml = BoxPMLProfile(inner_lower, inner_upper, thickness, fluid.sound_speed,
-                                     absorption=absorption,
-                                     lowest_frequency_hz=BOX_PML_LOWEST_FREQUENCY_HZ)
+                                     absorption=absorption, lowest_frequency_hz=0.5
+                                     * MIN_LAYER_WAVELENGTHS * fluid.sound_speed / thickness)
         else:
             self.pml = PMLProfile(radius, thickness, fluid.sound_speed, absorption=absorption,
                                   sublayers=None if sublayers is None else int(sublayers))
@@ -311,7 +322,8 @@ class GliderSweep:
         self.acoustic = AcousticModel(self.mesh, fluid, [names.FLUID],
                                       pml_subdomains=[names.PML], pml=self.pml,
                                       centre=centre, pml_outer=names.PML_OUTER)
-        self.coupled = CoupledModel(self.structure, self.acoustic, names.WET_SURFACE)
+        self.coupled = CoupledModel(self.structure, self.acoustic, names.WET_SURFACE,
+                                    coupling=self.coupling)
 
     def _pml_report(self) -> dict[str, Any] | None:
         """The PML's parameters for the metadata."""
@@ -610,6 +622,7 @@ class GliderSweep:
                 "response_surface": names.WING_FRONT,
                 "surface_average": self.surface_average,
                 "power_method": self.power_method, "power": POWER_METHODS[self.power_method],
+                "coupling": self.coupling,
                 "response": (SURFACE_AVERAGES[self.surface_average] + " (accel); area "
                              "average of the complex vector a = -omega^2 u (accel_vector)"),
                 "materials": {c: {v: dataclasses.asdict(m) for v, m in mats.items()}

@@ -1,4 +1,4 @@
-"""The glider's outputs (wing acceleration, radiated power) for the sweep engine, on full
+r"""The glider's outputs (wing acceleration, radiated power) for the sweep engine, on full
 solutions and on reduced coordinates (:mod:`vibroacoustic.post.reduced`).
 
 The sweep solves ``k`` drives as ``k`` right-hand sides: a solution is ``x`` of shape

@@ -64,7 +64,12 @@ import numpy as np
 from .. import _validate as check
 from .acoustics import _alpha
 
-__all__ = ["BoxPMLProfile", "BoxPMLWeights"]
+__all__ = ["MIN_LAYER_WAVELENGTHS", "BoxPMLProfile", "BoxPMLWeights"]
+
+#: The thinnest layer, in wavelengths, that absorbs: measured on a sphere in a box in air
+#: (``docs/pml.md``), the powers of n = 0, 1, 2 are within 0.05 dB from ``L / lambda =
+#: 0.12`` up and off by a dB or more at 0.06.
+MIN_LAYER_WAVELENGTHS = 0.12
 
 
 @dataclass(frozen=True)
@@ -144,6 +149,11 @@ class BoxPMLProfile:
     def sigma_max(self) -> float:
         """``sigma`` at the outer walls, 1/s."""
         return (self.power + 1.0) * self.absorption * self.sound_speed / self.thickness
+
+    @property
+    def absorbing_from_hz(self) -> float:
+        """``MIN_LAYER_WAVELENGTHS c / L``: the lowest frequency the layer is meant for, Hz."""
+        return MIN_LAYER_WAVELENGTHS * self.sound_speed / self.thickness
 
     @property
     def stretch_scale(self) -> float:

@@ -42,7 +42,10 @@ from .acoustic import AcousticModel, robust_mapping
 from .affine import MINUS_OMEGA_SQUARED, ONE, AffineLoad, AffineOperator, Coefficient
 from .structure import StructuralModel
 
-__all__ = ["CoupledModel"]
+__all__ = ["COUPLINGS", "CoupledModel"]
+
+#: How the structure and the fluid act on each other (:class:`CoupledModel`).
+COUPLINGS = ("two_way", "one_way")
 
 logger = logging.getLogger(__name__)
 
@@ -58,6 +61,12 @@ class CoupledModel:
     wet_surface : str
         Surface group between them; every facet must have a structural element on one
         side and a fluid element on the other.
+    coupling : {"two_way", "one_way"}, optional
+        ``two_way`` (default): Eq. (21). ``one_way``: the structure drives the fluid but
+        the fluid's pressure does not load the structure (``K_as`` left out of the
+        operator): the in-vacuo structure radiating into the fluid, a block-triangular
+        system. For a light fluid (air) the difference is the fluid's added mass and
+        radiation damping on the structure (measured: ``docs/pml.md``).
 
     Attributes
     ----------
@@ -70,7 +79,11 @@ class CoupledModel:
     """
 
     def __init__(self, structure: StructuralModel, acoustic: AcousticModel,
-                 wet_surface: str) -> None:
+                 wet_surface: str, coupling: str = "two_way") -> None:
+        if coupling not in COUPLINGS:
+            raise ValueError(f"coupling={coupling!r} is not allowed: must be one of "
+                             f"{list(COUPLINGS)}")
+        self.one_way = coupling == "one_way"
         if structure.mesh is not acoustic.mesh:
             raise ValueError("structure and acoustic models must be built on the same mesh "
                              "object (a conforming wet surface)")
@@ -133,7 +146,7 @@ class CoupledModel:
         ``g(omega)`` and ``1/g(omega)`` terms of viscoelastic solids included); ``K_as``
         joins the ``1`` term and ``M_as`` the ``-omega^2`` term."""
         structural = self.structure.operator(materials)
-        kas = self.coupling
+        kas = sp.csr_matrix(self.coupling.shape) if self.one_way else self.coupling
         mas = -self.acoustic.fluid.density * self.coupling.T.tocsr()
         n_u, n_p = self.n_u, self.acoustic.n_dofs
         zu, zp = sp.csr_matrix((n_u, n_u)), sp.csr_matrix((n_p, n_p))

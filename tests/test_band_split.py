@@ -1,0 +1,80 @@
+"""Two fluid models joined over the band (:mod:`vibroacoustic.models.band_split`).
+
+The joining is checked on synthetic results (values that name their band and frequency,
+so a misplaced sample is seen); where the box band starts follows from its layer
+(``0.12 c / L``: 274.4 Hz for air and 0.15 m, exact arithmetic). The sweep itself on the
+glider is the slow test at the end.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from geometry.fluid import FluidDomain
+from geometry.sizing import fluid_element_size
+from vibroacoustic.materials import AIR, WATER
+from vibroacoustic.models.band_split import (
+    BOX_FLUID_SIZE,
+    _joined,
+    box_band_start_hz,
+    box_domain,
+    box_sizing,
+    medium_material,
+    sweep_in_bands,
+)
+from vibroacoustic.models.glider_result import GliderSweepResult
+
+
+def test_box_band_starts_where_its_layer_absorbs():
+    assert box_band_start_hz(box_domain(AIR)) == pytest.approx(0.12 * 343.0 / 0.15, rel=1e-12)
+    assert box_band_start_hz(box_domain(WATER, pml_thickness=0.3)) == pytest.approx(600.0)
+
+
+def test_box_sizing_sizes_the_fluid_only():
+    sizing = box_sizing("coarse", AIR)
+    assert fluid_element_size(AIR, sizing) == pytest.approx(BOX_FLUID_SIZE, rel=1e-12)
+    assert sizing.f_max == box_sizing("coarse", WATER).f_max  # the structure's, unchanged
+
+
+def _result(freq, band):
+    """Values ``band * 1e4 + f`` (accel), ``-(band * 1e4 + f)`` (power)."""
+    base = band * 1e4 + np.asarray(freq)[:, None]
+    return GliderSweepResult(
+        "air", np.asarray(freq, float), {"none": base.copy()},
+        {"none": np.repeat(base[:, :, None], 3, axis=2) + 0j}, {"none": -base},
+        {"frequencies_hz": list(freq), "resolved_frequency_hz": 1000.0 * band,
+         "snapshots": [{"band": band}]}, drives=("x",))
+
+
+def test_joined_puts_each_band_on_its_frequencies():
+    freq = np.array([10.0, 100.0, 300.0, 500.0, 1500.0])
+    low = np.array([True, True, False, False, False])
+    high = np.array([False, False, True, True, False])
+    out = _joined([(_result(freq[low], 1), low), (_result(freq[high], 2), high)], freq,
+                  [{"band": 1}, {"band": 2}], [[250.0, 274.4]])
+    expected = np.array([1e4 + 10, 1e4 + 100, 2e4 + 300, 2e4 + 500, np.nan])
+    np.testing.assert_array_equal(out.acceleration("none"), expected)
+    np.testing.assert_array_equal(out.sound_power_w("none"), -expected)
+    np.testing.assert_array_equal(out.accel_vector["none"][:, 0, 2], expected + 0j)
+    assert out.metadata["frequencies_hz"] == freq.tolist()
+    assert out.metadata["frequencies_swept_hz"] == [10.0, 100.0, 300.0, 500.0]
+    assert out.metadata["resolved_frequency_hz"] == 2000.0  # the highest band's
+    assert out.metadata["unresolved_gap_hz"] == [[250.0, 274.4]]
+    assert out.metadata["snapshots"] == [{"band": 1}, {"band": 2}]
+
+
+def test_bands_that_cannot_be_joined_are_refused():
+    with pytest.raises(ValueError, match="bands=\\[\\] is not allowed"):
+        sweep_in_bands([], [100.0])
+    with pytest.raises(ValueError, match="bands\\[1\\] is not allowed: every band after the "
+                                         "first needs a box"):
+        sweep_in_bands([{"medium": "air"}, {"medium": "air",
+                                            "fluid_domain": FluidDomain(AIR)}], [100.0])
+    with pytest.raises(ValueError, match="each must start above the one before"):
+        sweep_in_bands([{}, {"fluid_domain": box_domain(AIR, pml_thickness=0.1)},
+                        {"fluid_domain": box_domain(AIR, pml_thickness=0.2)}], [100.0])
+    with pytest.raises(ValueError, match="medium='vacuum' is not allowed"):
+        medium_material("vacuum")
+    with pytest.raises(ValueError, match="frequencies_hz"):
+        sweep_in_bands([{}], [-1.0])
