@@ -424,7 +424,8 @@ def _caption(ds: GliderData, drive: str) -> str:
     if limits:
         mesh += " (resolves " + ", ".join(limits) + ")"
     drive_text = _drive_text(ds, drive)
-    return "; ".join(p for p in (ds.attrs.get("model", ""), drive_text, mesh) if p)
+    return "; ".join(p for p in (ds.attrs.get("model", ""), drive_text, mesh,
+                                 ds.attrs.get("fluid_models", "")) if p)
 
 
 def _drive_text(ds: GliderData, drive: str) -> str:

@@ -334,11 +334,27 @@ def _validity(results: Mapping[str, GliderSweepResult]) -> dict[str, str]:
         damped = sorted({_damping_text(v, m) for v, m in materials} - {""})
         attrs["damping"] = ("undamped (every loss factor 0, no viscoelastic model)"
                             if not damped else "; ".join(damped))
+    split = {m: r.metadata["bands"] for m, r in results.items() if r.metadata.get("bands")}
+    if split:
+        attrs["fluid_models"] = "; ".join(
+            f"{m}: " + ", ".join(_band_text(b) for b in bands) for m, bands in split.items())
     meshes = {m: r.metadata["mesh"]["file"] for m, r in results.items()
               if "file" in r.metadata.get("mesh", {})}
     if meshes:
         attrs["mesh"] = "; ".join(f"{m}: {f}" for m, f in meshes.items())
     return attrs
+
+
+def _band_text(band: Mapping[str, Any]) -> str:
+    """One band of a split sweep (:mod:`vibroacoustic.models.band_split`) in words."""
+    shape = (band.get("fluid_domain") or {}).get("shape", "?")
+    top = band.get("to_hz")
+    limit = band.get("resolved_frequency_hz")
+    if limit is not None and (top is None or limit < top):
+        top = limit
+    upper = "" if top is None else f"{float(top):.0f}"
+    return (f"{shape} {float(band['from_hz']):.0f}-{upper} Hz "
+            f"({band.get('power_method', '?')} power)")
 
 
 def _damping_text(volume: str, material: Mapping[str, Any]) -> str:
