@@ -24,6 +24,7 @@ from vibroacoustic.models.band_split import (
     sweep_in_bands,
 )
 from vibroacoustic.models.glider_result import GliderSweepResult
+from studies._glider import medium_sizing
 
 
 def test_box_band_starts_where_its_layer_absorbs():
@@ -78,3 +79,27 @@ def test_bands_that_cannot_be_joined_are_refused():
         medium_material("vacuum")
     with pytest.raises(ValueError, match="frequencies_hz"):
         sweep_in_bands([{}], [-1.0])
+
+
+@pytest.mark.slow
+def test_glider_in_air_over_the_band():
+    """The coarse glider in air, drive x, unisolated: the sphere below 274.4 Hz, the box
+    (138.5 k unknowns) above, every sample finite and the power positive up to the box
+    mesh's resolved frequency (1324 Hz), nothing above it. Measured: at 270 / 300 Hz (the
+    two models either side of the split) the wing acceleration 91.94 / 92.09 dB and the
+    power 27.36 / 26.99 dB re 1 pW."""
+    common = dict(configuration_names=["none"], medium="air", drives=("x",))
+    freq = [100.0, 270.0, 300.0, 600.0, 1400.0]
+    result = sweep_in_bands(
+        [{**common, "sizing": medium_sizing("air", "coarse")},
+         {**common, "sizing": box_sizing("coarse", AIR), "fluid_domain": box_domain(AIR),
+          "power_method": "wet_surface"}], freq, method="direct", progress=False)
+    shapes = [b["fluid_domain"]["shape"] for b in result.metadata["bands"]]
+    assert shapes == ["sphere", "box"]
+    limit = result.metadata["resolved_frequency_hz"]
+    assert 1000.0 < limit < 1400.0
+    level = result.acceleration_level_db("none")
+    power = result.sound_power_w("none")
+    assert np.all(np.isfinite(level[:4])) and np.all(power[:4] > 0)
+    assert np.isnan(level[4]) and np.isnan(power[4])
+    assert abs(level[2] - level[1]) < 1.0  # 30 Hz apart, no resonance between
