@@ -98,6 +98,27 @@ def test_oriented_boundaries_are_outward(ring_files):
     assert hasattr(b, "ori") and np.all(b.ori == 0)
 
 
+def test_oriented_boundaries_survive_pickling(ring_files):
+    """A mesh sent to a Dask worker keeps each facet's side: the unpickled boundaries carry
+    the same ori (the skfem array alone loses it), and a facet basis built from them has
+    the same outward normals."""
+    import pickle
+
+    from skfem import ElementTetP1, FacetBasis
+    from skfem.generic_utils import OrientedBoundary
+
+    mesh = load_mesh(ring_files[1], normal_from={names.RING_OUTER: ("ring",)})
+    copy = pickle.loads(pickle.dumps(mesh))
+    for name, facets in mesh.boundaries.items():
+        if isinstance(facets, OrientedBoundary):
+            np.testing.assert_array_equal(copy.boundaries[name].ori, facets.ori)
+    bare = pickle.loads(pickle.dumps(OrientedBoundary(np.arange(2), [0, 1])))
+    assert not hasattr(bare, "ori")  # what the package's own arrays guard against
+    normals = [np.asarray(FacetBasis(m, ElementTetP1(), facets=m.boundaries[names.RING_OUTER])
+                          .normals) for m in (mesh, copy)]
+    np.testing.assert_array_equal(normals[0], normals[1])
+
+
 # --- Element geometry: straight-sided orientation and curved (tetra10) Jacobians ------------
 #
 # Two tetrahedra sharing the face (v0, v1, v2): A = (v0, v1, v2, v3), the unit corner

@@ -38,6 +38,8 @@ from skfem.generic_utils import OrientedBoundary
 
 from geometry import names
 
+from .oriented import oriented_facets
+
 __all__ = [
     "MIN_JACOBIAN_RATIO",
     "MIN_STRAIGHT_VOLUME_RATIO",
@@ -132,7 +134,7 @@ def orient_facets(
             f"volumes their normals should leave from the rest (both sides or neither side "
             f"belongs to them)"
         )
-    return OrientedBoundary(np.asarray(facets, dtype=np.int32), ori)
+    return oriented_facets(np.asarray(facets, dtype=np.int32), ori)
 
 
 def load_mesh(
@@ -288,7 +290,7 @@ def _orient(
                 flag[subdomains[vol]] = True
         return orient_facets(mesh, facets, flag, name)
     if exterior.all():
-        return OrientedBoundary(facets, np.zeros(len(facets), dtype=int))
+        return oriented_facets(facets, np.zeros(len(facets), dtype=int))
     logger.debug("surface %r has interior facets and no orientation rule; left unoriented", name)
     return facets
 

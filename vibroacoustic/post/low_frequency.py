@@ -142,7 +142,6 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import ArrayLike
 from skfem import Basis, BilinearForm, ElementTetP2, ElementVector, FacetBasis, LinearForm
-from skfem.generic_utils import OrientedBoundary
 from skfem.models.poisson import laplace
 
 from geometry import names
@@ -151,6 +150,7 @@ from .. import _validate as check
 from ..materials import FluidMaterial, SolidMaterial
 from ..mesh import facet_sides
 from ..mesh.mapping import robust_mapping
+from ..mesh.oriented import oriented_facets
 from ..solve.direct import factorize
 from .power import wet_surface_power
 
@@ -463,7 +463,7 @@ def compact_body(acoustic: AcousticModel, wet_surface: str, outer_boundary: str,
                          f"{domain!r}: {int(np.sum(~(side0 ^ side1)))} of its facets have "
                          "that domain on both sides or on neither")
     outer = FacetBasis(mesh, acoustic.element,
-                       facets=OrientedBoundary(np.asarray(outer_facets, dtype=np.int32),
+                       facets=oriented_facets(np.asarray(outer_facets, dtype=np.int32),
                                                np.where(side0, 0, 1)),
                        intorder=acoustic.intorder, mapping=robust_mapping(mesh))
     n = -np.asarray(surface.normals)  # from the structure into the fluid

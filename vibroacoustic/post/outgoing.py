@@ -97,9 +97,9 @@ import scipy.sparse as sp
 from numpy.typing import ArrayLike
 from scipy.special import spherical_jn, spherical_yn
 from skfem import Basis, FacetBasis
-from skfem.generic_utils import OrientedBoundary
 
 from ..mesh import facet_sides
+from ..mesh.oriented import oriented_facets
 from ..physics.acoustics import helmholtz_mass_form, helmholtz_stiffness_form
 from ..system.acoustic import AcousticModel, robust_mapping
 
@@ -395,7 +395,7 @@ class OutgoingWavePower:
         vertices = np.unique(mesh.facets[:, facets])
         self.radius = float(np.linalg.norm(mesh.p[:, vertices] - self.centre[:, None],
                                            axis=0).mean())
-        oriented = OrientedBoundary(np.asarray(facets, dtype=np.int32),
+        oriented = oriented_facets(np.asarray(facets, dtype=np.int32),
                                     np.where(side0, 0, 1))
         trace = FacetBasis(mesh, model.element, facets=oriented, intorder=model.intorder,
                            mapping=robust_mapping(mesh), side=0)

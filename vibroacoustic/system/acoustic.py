@@ -44,9 +44,9 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import ArrayLike
 from skfem import Basis, ElementTetP1, ElementTetP2, FacetBasis
-from skfem.generic_utils import OrientedBoundary
 from skfem.mesh import Mesh
 
+from ..mesh.oriented import oriented_facets
 from ..materials import FluidMaterial
 from ..mesh import facet_sides
 from ..mesh.mapping import robust_mapping
@@ -515,7 +515,7 @@ class AcousticModel:
         facets = self.facets(boundary)
         side0, _ = facet_sides(self.mesh, facets, self.element_mask)
         ori = np.where(side0, 0, 1)
-        oriented = OrientedBoundary(np.asarray(facets, dtype=np.int32), ori)
+        oriented = oriented_facets(np.asarray(facets, dtype=np.int32), ori)
         return FacetBasis(self.mesh, self.element, facets=oriented,
                           mapping=robust_mapping(self.mesh),
                           intorder=self.intorder if intorder is None else intorder)

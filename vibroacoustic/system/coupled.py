@@ -33,9 +33,9 @@ from collections.abc import Mapping
 import numpy as np
 import scipy.sparse as sp
 from skfem import ElementTetP2, ElementVector, FacetBasis
-from skfem.generic_utils import OrientedBoundary
 
 from ..mesh import facet_sides
+from ..mesh.oriented import oriented_facets
 from ..physics.coupling import wet_surface_coupling_form
 from ..materials import SolidMaterial
 from .acoustic import AcousticModel, robust_mapping
@@ -107,7 +107,7 @@ class CoupledModel:
             raise ValueError(f"wet_surface={wet_surface!r}: {int((~ok).sum())} of "
                              f"{facets.size} facets do not separate a structural element from "
                              "a fluid element (does the fluid enclose the structure?)")
-        self.wet_facets = OrientedBoundary(facets.astype(np.int32), np.where(s0, 0, 1))
+        self.wet_facets = oriented_facets(facets.astype(np.int32), np.where(s0, 0, 1))
         start = time.perf_counter()
         ub = self.wet_surface_basis()
         pb = FacetBasis(mesh, acoustic.element, facets=self.wet_facets, intorder=acoustic.intorder,
