@@ -179,3 +179,53 @@ def test_a_profile_that_is_not_the_mesh_is_refused(box_mesh):
     with pytest.raises(ValueError, match="plane-wave termination needs"):
         AcousticModel(box_mesh, AIR, [names.FLUID], pml_subdomains=[names.PML],
                       pml=_profile())
+
+
+BOX_CASE = """
+[mesh]
+file = "{mesh}"
+[frequencies]
+values_hz = [1000.0]
+[medium]
+kind = "air"
+[fluid]
+volumes = ["fluid"]
+[pml]
+shape = "box"
+volumes = ["pml"]
+outer_surface = "pml_outer"
+lowest_frequency_hz = 400.0
+[loads.wet_surface]
+normal_velocity_ms = "0.01 * cos(theta)"
+"""
+
+
+def test_box_layer_from_a_case_file(tmp_path):
+    """``[pml] shape = "box"`` measures the layer from the mesh (interface 0.2 m, 0.1 m
+    thick) and radiates the dipole's closed-form power at 1 kHz (0.05 dB, as above); a
+    stated thickness that is not the mesh's, and a sphere-only key, are refused by name."""
+    from vibroacoustic.case import CaseError, solve_case
+
+    path = tmp_path / "sphere_in_box.msh"
+    build_sphere_in_box_mesh(path, radius=A, clearance=B - A, pml_thickness=L, size=0.04,
+                             surface_size=0.02)
+    case = tmp_path / "box.toml"
+    case.write_text(BOX_CASE.format(mesh=path.name))
+    result = solve_case(case)
+    pml = result.metadata["model"]["pml"]
+    assert pml["shape"] == "box" and pml["termination"] == "plane_wave"
+    assert pml["thickness_m"] == pytest.approx(L, rel=1e-9)
+    assert pml["lower_m"] == pytest.approx([-B] * 3, rel=1e-9)
+    exact = radiating_sphere_power(n=1, radius=A, omega=2 * np.pi * 1000.0,
+                                   density=AIR.density, sound_speed=AIR.sound_speed,
+                                   velocity=0.01)
+    assert abs(10 * np.log10(result["sound_power_w"][0] / exact)) < 0.05
+    bad = tmp_path / "bad.toml"
+    bad.write_text(BOX_CASE.format(mesh=path.name).replace('shape = "box"',
+                                                           'shape = "box"\nthickness = 0.2'))
+    with pytest.raises(CaseError, match="pml.thickness=0.2 does not match the mesh"):
+        solve_case(bad)
+    bad.write_text(BOX_CASE.format(mesh=path.name).replace('shape = "box"',
+                                                           'shape = "box"\ninner_radius = 0.2'))
+    with pytest.raises(CaseError, match="inner_radius"):
+        solve_case(bad)

@@ -9,6 +9,7 @@ that turns a solution into one row of ``results.csv``.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
@@ -25,6 +26,7 @@ from .checks import (
     group_references,
     nearest_node,
     normal_from,
+    box_pml_geometry,
     pml_geometry,
     wrap,
 )
@@ -185,7 +187,7 @@ def _load_mesh(case: Case):
     return mesh
 
 
-def _check_mesh(case: Case, mesh) -> tuple[np.ndarray, np.ndarray, tuple[float, float] | None]:
+def _check_mesh(case: Case, mesh) -> tuple[np.ndarray, np.ndarray, tuple[Any, ...] | None]:
     """The checks on the loaded mesh; returns the structure and fluid element masks and
     the PML's (inner radius, thickness)."""
     named = {name for _, name, dim in group_references(case) if dim == 3}
@@ -212,21 +214,23 @@ def _check_mesh(case: Case, mesh) -> tuple[np.ndarray, np.ndarray, tuple[float, 
         check_touch(mesh, s, f"outputs.responses[{i}]", solid, "structural")
     if case.materials and case.fluid is not None:
         check_enclosure(mesh, solid, fluid | pml, case.fluid, [m.volume for m in case.materials])
-    radii = None
+    radii: tuple[Any, ...] | None = None
     if case.pml is not None and case.fluid is not None:  # parse_case: a PML needs a fluid
-        radii = pml_geometry(mesh, case.pml, case.fluid, solid, fluid)
+        radii = (box_pml_geometry(mesh, case.pml, solid, fluid) if case.pml.shape == "box"
+                 else pml_geometry(mesh, case.pml, case.fluid, solid, fluid))
     return solid, fluid, radii
 
 
-def _assemble(case: Case, mesh, pml_radii: tuple[float, float] | None
+def _assemble(case: Case, mesh, pml_radii: tuple[Any, ...] | None
               ) -> tuple[ModelParts, Any, Any]:
     """The structural, acoustic and coupled models (the PML of ``pml_radii``, its inner
     radius and thickness); returns ``(parts, operator, PML profile)``."""
     from ..physics.acoustics import PMLProfile
+    from ..physics.box_pml import BoxPMLProfile
     from ..system import AcousticModel, CoupledModel, StructuralModel
 
     structure = acoustic = coupled = None
-    pml_profile = None
+    pml_profile: PMLProfile | BoxPMLProfile | None = None
     if case.materials:
         try:
             structure = StructuralModel(mesh, {m.volume: m.material for m in case.materials},
@@ -237,12 +241,24 @@ def _assemble(case: Case, mesh, pml_radii: tuple[float, float] | None
     if fluid is not None and fluid_spec is not None:
         kwargs: dict[str, Any] = {"centre": fluid_spec.centre}
         if case.pml is not None and pml_radii is not None:
-            inner, thickness = pml_radii
+            spec = case.pml
             try:
-                pml_profile = PMLProfile(inner, thickness, fluid.sound_speed,
-                                         absorption=case.pml.absorption, power=case.pml.power,
-                                         sublayers=case.pml.sublayers,
-                                         frequency_shift=case.pml.frequency_shift)
+                if spec.shape == "box":
+                    lower, upper, thickness = pml_radii
+                    pml_profile = BoxPMLProfile(
+                        lower, upper, thickness, fluid.sound_speed,
+                        absorption=spec.absorption, power=spec.power,
+                        frequency_shift=spec.frequency_shift or 0.0,
+                        termination="rigid" if spec.outer_surface is None else "plane_wave")
+                    if spec.lowest_frequency_hz is not None:
+                        pml_profile = dataclasses.replace(
+                            pml_profile, lowest_frequency_hz=spec.lowest_frequency_hz)
+                else:
+                    inner, thickness = pml_radii
+                    pml_profile = PMLProfile(inner, thickness, fluid.sound_speed,
+                                             absorption=spec.absorption, power=spec.power,
+                                             sublayers=spec.sublayers,
+                                             frequency_shift=spec.frequency_shift)
             except ValueError as err:
                 raise wrap("pml", err) from None
             kwargs.update(pml_subdomains=list(case.pml.volumes), pml=pml_profile,

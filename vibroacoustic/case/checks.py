@@ -15,7 +15,8 @@ from .loads import load_type, nearest_node
 from .schema import Case, CaseError, FluidSpec, PMLSpec
 
 __all__ = ["mesh_groups", "group_references", "check_groups", "element_mask",
-           "check_enclosure", "pml_geometry", "check_touch", "nearest_node", "normal_from",
+           "check_enclosure", "pml_geometry", "box_pml_geometry", "check_touch", "nearest_node",
+           "normal_from",
            "wrap"]
 
 
@@ -182,6 +183,40 @@ def pml_geometry(mesh, spec: PMLSpec, fluid: FluidSpec, solid: np.ndarray,
             raise CaseError(f"pml.inner_radius={inner!r}: the structure and fluid reach "
                             f"r = {r_max:.6g} m, inside the PML; the PML must enclose them")
     return inner, thickness
+
+
+def box_pml_geometry(mesh, spec: PMLSpec, solid: np.ndarray, fluid_only: np.ndarray
+                     ) -> tuple[tuple[float, ...], tuple[float, ...], float]:
+    """``(lower, upper, thickness)`` of a box PML: the interface is the bounding box of the
+    structure and fluid, the outer walls that of the PML volumes, the same distance out on
+    every side (2 % of it); the case's values are checked against them."""
+    def extent(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        pts = mesh.p[:, np.unique(mesh.t[:4, mask])]
+        return pts.min(axis=1), pts.max(axis=1)
+
+    pml = element_mask(mesh, spec.volumes)
+    inside = solid | fluid_only
+    if not inside.any():
+        raise CaseError("pml.shape = 'box': there is no fluid or structure inside the PML")
+    lo, hi = extent(inside)
+    out_lo, out_hi = extent(pml)
+    sides = np.concatenate([lo - out_lo, out_hi - hi])
+    span = float(sides.mean())
+    if span <= 0.0 or np.abs(sides - span).max() > 0.02 * span:
+        raise CaseError(f"pml.volumes={list(spec.volumes)}: not a box layer of one thickness; "
+                        f"it reaches {np.round(sides, 6).tolist()} m beyond the fluid and "
+                        "structure on the sides -x, -y, -z, +x, +y, +z")
+    lower = tuple(float(v) for v in lo) if spec.lower is None else spec.lower
+    upper = tuple(float(v) for v in hi) if spec.upper is None else spec.upper
+    thickness = span if spec.thickness is None else spec.thickness
+    for key, given, mesh_value in (("lower", lower, lo), ("upper", upper, hi)):
+        if np.abs(np.asarray(given) - mesh_value).max() > 0.02 * span:
+            raise CaseError(f"pml.{key}={list(given)!r} does not match the mesh: the fluid and "
+                            f"structure span {lo.round(6).tolist()} .. {hi.round(6).tolist()} m")
+    if abs(thickness - span) > 0.02 * span:
+        raise CaseError(f"pml.thickness={thickness!r} does not match the mesh: the PML volumes "
+                        f"{list(spec.volumes)} are {span:.6g} m thick")
+    return lower, upper, thickness
 
 
 def check_touch(mesh, name: str, key: str, mask: np.ndarray, what: str) -> None:

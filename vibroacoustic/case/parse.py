@@ -202,17 +202,26 @@ def _fluid_sections(data: Mapping[str, Any], medium_spec: MediumSpec, has_struct
     pml_table = read.section(data, "pml", "")
     if pml_table is not None:
         p = "pml"
-        read.check_keys(pml_table, p, ["volumes", "inner_radius", "thickness", "outer_surface",
-                                       "absorption", "power", "sublayers", "frequency_shift"])
+        shape = read.string(pml_table, "shape", p, ("sphere", "box"), default="sphere")
+        only = {"sphere": ("inner_radius", "sublayers"),
+                "box": ("lower", "upper", "lowest_frequency_hz")}
+        read.check_keys(pml_table, p, ["volumes", "thickness", "outer_surface", "absorption",
+                                       "power", "frequency_shift", "shape", *only[shape]])
+        box = shape == "box"
         pml = PMLSpec(
             read.group_names(pml_table, "volumes", p),
-            read.number(pml_table, "inner_radius", p, default=None),
+            None if box else read.number(pml_table, "inner_radius", p, default=None),
             read.number(pml_table, "thickness", p, default=None),
             read.string(pml_table, "outer_surface", p, default=None),
             read.number(pml_table, "absorption", p, default=4.0),
             read.number(pml_table, "power", p, "non_negative", default=2.0),
-            read.integer(pml_table, "sublayers", p, default=None),
-            read.number(pml_table, "frequency_shift", p, "non_negative", default=None))
+            None if box else read.integer(pml_table, "sublayers", p, default=None),
+            read.number(pml_table, "frequency_shift", p, "non_negative",
+                        default=0.0 if box else None),
+            shape,
+            read.vector(pml_table, "lower", p, default=None) if box else None,
+            read.vector(pml_table, "upper", p, default=None) if box else None,
+            read.number(pml_table, "lowest_frequency_hz", p, default=None) if box else None)
     abc_table = read.section(data, "absorbing_boundary", "")
     if abc_table is not None:
         p = "absorbing_boundary"

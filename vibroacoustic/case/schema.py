@@ -75,7 +75,8 @@ class FluidSpec:
 
 @dataclass(frozen=True)
 class PMLSpec:
-    """``pml``: a spherical PML about ``fluid.centre``; radius and thickness default to
+    """``pml``: a spherical PML about ``fluid.centre`` (``shape = "sphere"``) or a
+    Cartesian one on a box (``"box"``); radius (or box corners) and thickness default to
     what the mesh's PML volumes span."""
 
     volumes: tuple[str, ...]
@@ -86,6 +87,10 @@ class PMLSpec:
     power: float = 2.0
     sublayers: int | None = None
     frequency_shift: float | None = None
+    shape: str = "sphere"
+    lower: tuple[float, float, float] | None = None
+    upper: tuple[float, float, float] | None = None
+    lowest_frequency_hz: float | None = None
 
 
 @dataclass(frozen=True)

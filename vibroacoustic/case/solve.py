@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from ..physics.box_pml import BoxPMLProfile
 from .build import CaseModel, build_model
 from .parse import load_case
 from .schema import Case, CaseResult
@@ -111,10 +112,13 @@ def _metadata(model: CaseModel, freqs: np.ndarray, solver_meta: dict[str, Any],
                   "materials": {m.volume: {**dataclasses.asdict(m.material), "mixed": m.mixed}
                                 for m in case.materials},
                   "pml": None if pml is None else {
-                      "inner_radius_m": pml.inner_radius,
+                      **({"shape": "box", "lower_m": list(pml.lower),
+                          "upper_m": list(pml.upper), "termination": pml.termination}
+                         if isinstance(pml, BoxPMLProfile) else
+                         {"shape": "sphere", "inner_radius_m": pml.inner_radius,
+                          "sublayers": pml.sublayers}),
                       "thickness_m": pml.thickness,
                       "absorption_np": pml.absorption, "power": pml.power,
-                      "sublayers": pml.sublayers,
                       "frequency_shift_rad_s": pml.frequency_shift,
                       "stretch_nodes": None if acoustic is None or acoustic.pml_stretch is None
                       else int(acoustic.pml_stretch.nodes.size)},
