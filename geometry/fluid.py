@@ -162,6 +162,15 @@ def add_fluid_domain(
     cx, cy, cz = centre
     outer = occ.addSphere(cx, cy, cz, radius + domain.pml_thickness)
     inner = occ.addSphere(cx, cy, cz, radius)
+    fluid_tags, pml_tags = _carve(outer, inner, envelope, "sphere")
+    return fluid_tags, pml_tags, (centre, radius)
+
+
+def _carve(outer: int, inner: int, envelope: list[int], shape: str
+           ) -> tuple[list[int], list[int]]:
+    """The PML (``outer`` minus ``inner``) and the fluid (``inner`` minus the structure's
+    ``envelope``, consumed) as OCC volume tags, one each."""
+    occ = gmsh.model.occ
     pml, _ = occ.cut([(3, outer)], [(3, inner)], removeTool=False)
     fluid, _ = occ.cut([(3, inner)], [(3, t) for t in envelope])
     fluid_tags = [t for d, t in fluid if d == 3]
@@ -169,9 +178,9 @@ def add_fluid_domain(
     if len(pml_tags) != 1 or len(fluid_tags) != 1:
         raise GmshError(
             f"fluid construction gave {len(fluid_tags)} fluid and {len(pml_tags)} PML volumes; "
-            f"expected one each (does the structure cross the fluid sphere?)"
+            f"expected one each (does the structure cross the fluid {shape}?)"
         )
-    return fluid_tags, pml_tags, (centre, radius)
+    return fluid_tags, pml_tags
 
 
 def add_box_fluid_domain(
@@ -212,13 +221,5 @@ def add_box_fluid_domain(
     size = [b - a for a, b in zip(lo, hi)]
     inner = occ.addBox(*lo, *size)
     outer = occ.addBox(*(a - thick for a in lo), *(s + 2 * thick for s in size))
-    pml, _ = occ.cut([(3, outer)], [(3, inner)], removeTool=False)
-    fluid, _ = occ.cut([(3, inner)], [(3, t) for t in envelope])
-    fluid_tags = [t for d, t in fluid if d == 3]
-    pml_tags = [t for d, t in pml if d == 3]
-    if len(pml_tags) != 1 or len(fluid_tags) != 1:
-        raise GmshError(
-            f"box fluid construction gave {len(fluid_tags)} fluid and {len(pml_tags)} PML "
-            "volumes; expected one each (does the structure cross the fluid box?)"
-        )
+    fluid_tags, pml_tags = _carve(outer, inner, envelope, "box")
     return fluid_tags, pml_tags, (lo, hi)

@@ -347,26 +347,34 @@ def build_unstructured_sphere_mesh(
         add_physical(2, [nearest(a)], names.WET_SURFACE)
         add_physical(2, [nearest(big_r)], names.FLUID_PML_INTERFACE)
         add_physical(2, [nearest(big_r + thick)], names.PML_OUTER)
-        field = gmsh.model.mesh.field
-        dist = field.add("Distance")
-        field.setNumbers(dist, "SurfacesList", [nearest(a)])
-        ramp = field.add("Threshold")
-        field.setNumber(ramp, "InField", dist)
-        field.setNumber(ramp, "SizeMin", h_wet)
-        field.setNumber(ramp, "SizeMax", h)
-        field.setNumber(ramp, "DistMin", 0.0)
-        field.setNumber(ramp, "DistMax", max(big_r - a, 1e-12))
-        field.setAsBackgroundMesh(ramp)
-        gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
-        gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
-        gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
-        gmsh.model.mesh.generate(3)
-        if order == 2:
-            gmsh.option.setNumber("Mesh.SecondOrderLinear", 0 if curved else 1)
-            gmsh.model.mesh.setOrder(2)
-            if curved:
-                straighten_inverted_tetrahedra()
-        out = write_msh(path)
+        return _mesh_graded(path, [nearest(a)], h_wet, h, big_r - a, order, curved)
+
+
+def _mesh_graded(path: str | os.PathLike[str], wet: list[int], h_wet: float, h: float,
+                 ramp_length: float, order: int, curved: bool) -> Path:
+    """Mesh the current model with edges ``h_wet`` on the surfaces ``wet`` growing to
+    ``h`` over ``ramp_length`` (m), raise it to ``order`` (mid-edge nodes on the geometry
+    if ``curved``) and write it to ``path``."""
+    field = gmsh.model.mesh.field
+    dist = field.add("Distance")
+    field.setNumbers(dist, "SurfacesList", wet)
+    ramp = field.add("Threshold")
+    field.setNumber(ramp, "InField", dist)
+    field.setNumber(ramp, "SizeMin", h_wet)
+    field.setNumber(ramp, "SizeMax", h)
+    field.setNumber(ramp, "DistMin", 0.0)
+    field.setNumber(ramp, "DistMax", max(ramp_length, 1e-12))
+    field.setAsBackgroundMesh(ramp)
+    gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
+    gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
+    gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
+    gmsh.model.mesh.generate(3)
+    if order == 2:
+        gmsh.option.setNumber("Mesh.SecondOrderLinear", 0 if curved else 1)
+        gmsh.model.mesh.setOrder(2)
+        if curved:
+            straighten_inverted_tetrahedra()
+    out = write_msh(path)
     if not out.exists():
         raise GmshError(f"{out} was not written")
     return out
@@ -417,27 +425,7 @@ def build_sphere_in_box_mesh(
         add_physical(2, wet, names.WET_SURFACE)
         add_physical(2, interface, names.FLUID_PML_INTERFACE)
         add_physical(2, outer, names.PML_OUTER)
-        field = gmsh.model.mesh.field
-        dist = field.add("Distance")
-        field.setNumbers(dist, "SurfacesList", wet)
-        ramp = field.add("Threshold")
-        field.setNumber(ramp, "InField", dist)
-        field.setNumber(ramp, "SizeMin", h_wet)
-        field.setNumber(ramp, "SizeMax", h)
-        field.setNumber(ramp, "DistMin", 0.0)
-        field.setNumber(ramp, "DistMax", float(clearance))
-        field.setAsBackgroundMesh(ramp)
-        gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
-        gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
-        gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
-        gmsh.model.mesh.generate(3)
-        if order == 2:
-            gmsh.model.mesh.setOrder(2)
-            straighten_inverted_tetrahedra()
-        out = write_msh(path)
-    if not out.exists():
-        raise GmshError(f"{out} was not written")
-    return out
+        return _mesh_graded(path, wet, h_wet, h, float(clearance), order, True)
 
 
 def sphere_normal_from(shell: bool = False) -> dict[str, tuple[str, ...]]:

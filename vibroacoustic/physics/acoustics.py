@@ -132,6 +132,7 @@ __all__ = [
     "weighted_surface_gradient_form",
     "boundary_source_form",
     "pml_stretch",
+    "LayerProfile",
     "PMLProfile",
     "PMLMapWeights",
     "StretchInterpolant",
@@ -226,8 +227,44 @@ def _alpha(convention: str) -> complex:
     raise ValueError(f"convention={convention!r} is not allowed: 'exp(+iwt)' or 'exp(-iwt)'")
 
 
+class LayerProfile:
+    """What the spherical and the box layers share: the stretch's sign ``alpha``, the
+    graded profile's ``sigma_max`` and the checks of those parameters (the fields are the
+    dataclasses')."""
+
+    thickness: float
+    sound_speed: float
+    absorption: float
+    power: float
+    convention: str
+    frequency_shift: float | None
+    stretch_tolerance: float
+
+    def _check_layer(self) -> None:
+        """Validate the shared fields, naming each."""
+        check.positive("thickness", self.thickness)
+        check.positive("sound_speed", self.sound_speed)
+        check.positive("absorption", self.absorption)
+        check.non_negative("power", self.power)
+        _alpha(self.convention)
+        check.non_negative("frequency_shift", self.frequency_shift)
+        tol = check.positive("stretch_tolerance", self.stretch_tolerance)
+        if tol >= 0.1:
+            raise ValueError(f"stretch_tolerance={tol!r} is not allowed: must be < 0.1")
+
+    @property
+    def alpha(self) -> complex:
+        """``s = 1 + alpha sigma / omega``: ``alpha = -i`` for ``exp(+i omega t)``."""
+        return _alpha(self.convention)
+
+    @property
+    def sigma_max(self) -> float:
+        """``sigma`` at the outer wall (``d = L``) of the continuous profile, 1/s."""
+        return (self.power + 1.0) * self.absorption * self.sound_speed / self.thickness
+
+
 @dataclass(frozen=True)
-class PMLProfile:
+class PMLProfile(LayerProfile):
     """Absorption profile of a spherical PML ``R <= rho <= R + L``.
 
     Parameters
@@ -282,35 +319,17 @@ class PMLProfile:
                                2.0 * check.positive("sound_speed", self.sound_speed)
                                / check.positive("inner_radius", self.inner_radius))
         check.positive("inner_radius", self.inner_radius)
-        check.positive("thickness", self.thickness)
-        check.positive("sound_speed", self.sound_speed)
-        check.positive("absorption", self.absorption)
-        check.non_negative("power", self.power)
+        self._check_layer()
         if self.sublayers is not None and (isinstance(self.sublayers, bool)
                                            or int(self.sublayers) != self.sublayers
                                            or self.sublayers < 1):
             raise ValueError(f"sublayers={self.sublayers!r} is not allowed: None (a "
                              "continuous profile) or an integer >= 1")
-        _alpha(self.convention)
-        check.non_negative("frequency_shift", self.frequency_shift)
-        tol = check.positive("stretch_tolerance", self.stretch_tolerance)
-        if tol >= 0.1:
-            raise ValueError(f"stretch_tolerance={tol!r} is not allowed: must be < 0.1")
 
     def stretch_frequency(self, omega: float) -> complex:
         """``omega^ = omega + alpha omega_s`` in ``s = 1 + alpha sigma / omega^``."""
         assert self.frequency_shift is not None  # __post_init__ sets the default
         return omega + self.alpha * self.frequency_shift
-
-    @property
-    def alpha(self) -> complex:
-        """``s = 1 + alpha sigma / omega``: ``alpha = -i`` for ``exp(+i omega t)``."""
-        return _alpha(self.convention)
-
-    @property
-    def sigma_max(self) -> float:
-        """``sigma`` at ``r = R + L`` of the continuous profile, 1/s."""
-        return (self.power + 1.0) * self.absorption * self.sound_speed / self.thickness
 
     def sigma_continuous(self, r: np.ndarray) -> np.ndarray:
         """``sigma_max ((r - R) / L)^m`` (0 for ``r < R``)."""

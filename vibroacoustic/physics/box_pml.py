@@ -62,7 +62,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _validate as check
-from .acoustics import _alpha
+from .acoustics import LayerProfile
 
 __all__ = ["MIN_LAYER_WAVELENGTHS", "BoxPMLProfile", "BoxPMLWeights"]
 
@@ -73,7 +73,7 @@ MIN_LAYER_WAVELENGTHS = 0.12
 
 
 @dataclass(frozen=True)
-class BoxPMLProfile:
+class BoxPMLProfile(LayerProfile):
     """Absorption profile of a Cartesian PML around the box ``lower .. upper``.
 
     Parameters
@@ -126,29 +126,11 @@ class BoxPMLProfile:
                              "lower must be below upper in every coordinate")
         object.__setattr__(self, "lower", tuple(lo.tolist()))
         object.__setattr__(self, "upper", tuple(hi.tolist()))
-        check.positive("thickness", self.thickness)
-        check.positive("sound_speed", self.sound_speed)
-        check.positive("absorption", self.absorption)
-        check.non_negative("power", self.power)
-        check.non_negative("frequency_shift", self.frequency_shift)
+        self._check_layer()
         check.positive("lowest_frequency_hz", self.lowest_frequency_hz)
         if self.termination not in ("plane_wave", "rigid"):
             raise ValueError(f"termination={self.termination!r} is not allowed: 'plane_wave' "
                              "or 'rigid'")
-        _alpha(self.convention)
-        tol = check.positive("stretch_tolerance", self.stretch_tolerance)
-        if tol >= 0.1:
-            raise ValueError(f"stretch_tolerance={tol!r} is not allowed: must be < 0.1")
-
-    @property
-    def alpha(self) -> complex:
-        """``s = 1 + alpha sigma / omega``: ``alpha = -i`` for ``exp(+i omega t)``."""
-        return _alpha(self.convention)
-
-    @property
-    def sigma_max(self) -> float:
-        """``sigma`` at the outer walls, 1/s."""
-        return (self.power + 1.0) * self.absorption * self.sound_speed / self.thickness
 
     @property
     def absorbing_from_hz(self) -> float:
