@@ -45,7 +45,9 @@ def _result(freq, band):
         "air", np.asarray(freq, float), {"none": base.copy()},
         {"none": np.repeat(base[:, :, None], 3, axis=2) + 0j}, {"none": -base},
         {"frequencies_hz": list(freq), "resolved_frequency_hz": 1000.0 * band,
-         "snapshots": [{"band": band}]}, drives=("x",))
+         "snapshots": [{"band": band}],
+         "wall_time_s": {"setup": 1.0 * band, "run": 10.0 * band, "per_frequency": 0.0}},
+        drives=("x",))
 
 
 def test_joined_puts_each_band_on_its_frequencies():
@@ -63,6 +65,7 @@ def test_joined_puts_each_band_on_its_frequencies():
     assert out.metadata["resolved_frequency_hz"] == 2000.0  # the highest band's
     assert out.metadata["unresolved_gap_hz"] == [[250.0, 274.4]]
     assert out.metadata["snapshots"] == [{"band": 1}, {"band": 2}]
+    assert out.metadata["wall_time_s"] == {"setup": 3.0, "run": 30.0, "per_frequency": 7.5}
 
 
 def test_bands_that_cannot_be_joined_are_refused():

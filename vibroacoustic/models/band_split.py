@@ -15,9 +15,9 @@ absorbs only where it is a fair fraction of a wavelength thick (``L >= 0.12 lamb
 Each band is swept by its own :class:`~vibroacoustic.models.glider.GliderSweep` (assembled
 once, then released before the next is built) up to the frequency its mesh resolves; the
 results are joined on one grid, ``nan`` where neither model holds. ``metadata["bands"]``
-records each band's range, fluid domain, power method, unknowns and resolved frequency;
-the joined ``resolved_frequency_hz`` and ``valid_up_to_hz`` are those of the highest band
-that was swept, and frequencies between one band's resolved limit and the next band's start
+records each band's range, fluid domain, power method, unknowns, resolved frequency and own
+metadata; ``wall_time_s`` is the sum over the bands; the joined ``resolved_frequency_hz`` and
+``valid_up_to_hz`` are those of the highest band that was swept, and frequencies between one band's resolved limit and the next band's start
 are ``nan`` and listed in ``metadata["unresolved_gap_hz"]``.
 """
 
@@ -178,6 +178,12 @@ def _joined(parts: list[tuple[GliderSweepResult, np.ndarray]], freq: np.ndarray,
                                               for f in r.freq_hz)
     metadata["bands"] = reports
     metadata["unresolved_gap_hz"] = gaps
+    times: list[Mapping[str, float]] = [r.metadata.get("wall_time_s") or {} for r, _ in parts]
+    if all({"setup", "run"} <= set(t) for t in times):
+        swept = len(metadata["frequencies_swept_hz"])
+        run = sum(float(t["run"]) for t in times)
+        metadata["wall_time_s"] = {"setup": sum(float(t["setup"]) for t in times),
+                                   "run": run, "per_frequency": run / max(swept, 1)}
     metadata["snapshots"] = [s for r, _ in parts for s in r.metadata.get("snapshots", [])]
     return dataclasses.replace(
         last, freq_hz=freq, accel=spread(lambda r: r.accel),
