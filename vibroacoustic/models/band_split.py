@@ -16,9 +16,10 @@ Each band is swept by its own :class:`~vibroacoustic.models.glider.GliderSweep` 
 once, then released before the next is built) up to the frequency its mesh resolves; the
 results are joined on one grid, ``nan`` where neither model holds. ``metadata["bands"]``
 records each band's range, fluid domain, power method, unknowns, resolved frequency and own
-metadata; ``wall_time_s`` is the sum over the bands; the joined ``resolved_frequency_hz`` and
-``valid_up_to_hz`` are those of the highest band that was swept, and frequencies between one band's resolved limit and the next band's start
-are ``nan`` and listed in ``metadata["unresolved_gap_hz"]``.
+metadata; ``wall_time_s`` is the sum over the bands; the joined ``resolved_frequency_hz``
+and ``valid_up_to_hz`` are those of the highest band that was swept. Frequencies between
+one band's resolved limit and the next band's start are ``nan`` and listed in
+``metadata["unresolved_gap_hz"]``.
 """
 
 from __future__ import annotations
@@ -49,8 +50,8 @@ BOX_CLEARANCE = 0.05
 #: The box layer's thickness, m: it absorbs from ``0.12 c / L`` (274 Hz in air).
 BOX_PML_THICKNESS = 0.15
 #: Fluid (and PML) element size of the box mesh, m: in air the longest-edge rule then
-#: resolves about 1.35 kHz (measured on ``coarse``: 1352 Hz); 0.03 m gives 1.75 kHz at twice
-#: the unknowns (``docs/pml.md``).
+#: resolves about 1.3 kHz (measured: 1324 Hz on ``coarse``, ``default`` and ``reference``);
+#: 0.03 m gave 1.75 kHz at twice the fluid unknowns (``docs/pml.md``).
 BOX_FLUID_SIZE = 0.04
 
 
