@@ -1,4 +1,4 @@
-r"""The fluid: P2 Helmholtz with a spherical PML or an absorbing boundary, assembled once.
+r"""The fluid: P2 Helmholtz with a spherical or box PML or an absorbing boundary, assembled once.
 
 The operator on the pressure unknowns (density-scaled forms of
 :mod:`vibroacoustic.physics.acoustics`) is affine in ``omega``; with
@@ -25,6 +25,12 @@ boundary mass and surface-gradient matrices; the termination is that of
 7`` terms (51 for 15 nodes), all on the pattern of the P2 fluid matrix: evaluating the
 operator at a frequency is one weighted sum of stored arrays, no assembly (timings:
 ``benchmarks/README.md``; deviations from closed forms per mesh kind: ``docs/pml.md``).
+
+A box layer (:class:`~vibroacoustic.physics.box_pml.BoxPMLProfile`) has the same kinds of
+terms: ``det J`` as ``beta M_1 + beta^2 M_2 + beta^3 M_3``, the diagonal tensor through the
+interpolated ``1 / (1 + beta sigma_i)`` (three matrices per node, summed over the three
+directions) and, on its outer walls, the plane-wave condition (three matrices): ``4 + 3K
++ 3`` terms besides the fluid's two.
 
 Every coefficient is data (:mod:`vibroacoustic.system.coefficients`): the kinds
 ``pml_tangential``, ``pml_mass`` (power 1 to 3), ``pml_radial`` (term 0 to 2, per node
@@ -154,8 +160,10 @@ class AcousticModel:
         Volume groups of physical fluid (``"all"`` for a mesh without volume groups).
     pml_subdomains : sequence of str, optional
         Volume groups of the PML (requires ``pml``).
-    pml : PMLProfile, optional
-        Its absorption profile (``inner_radius`` measured from ``centre``).
+    pml : PMLProfile or BoxPMLProfile, optional
+        Its absorption profile: a spherical layer (``inner_radius`` measured from
+        ``centre``) or a Cartesian layer on a box
+        (:class:`~vibroacoustic.physics.box_pml.BoxPMLProfile`, :meth:`_assemble_box_pml`).
     centre : 3-vector, optional
         Centre of the PML and absorbing spheres, m (default origin).
     absorbing_boundary : str, optional
@@ -171,6 +179,9 @@ class AcousticModel:
         stretched coordinate (:meth:`_assemble_pml_termination`); left out, the outer wall
         is rigid. Give it: at low ``kR`` the layer compresses the near field rather than
         absorbing it, and the rigid wall then reflects it (measured on the sphere tests).
+        With a box layer it carries the plane-wave condition in the stretched coordinate
+        (:meth:`_assemble_box_termination`), and must be given exactly when the profile's
+        ``termination`` is ``"plane_wave"``.
     pml_termination_order : int, optional
         1 or 2 (default) for that condition.
     intorder : int, optional
