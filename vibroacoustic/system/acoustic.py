@@ -52,11 +52,10 @@ from numpy.typing import ArrayLike
 from skfem import Basis, ElementTetP1, ElementTetP2, FacetBasis
 from skfem.mesh import Mesh
 
-from ..mesh.oriented import oriented_facets
 from ..materials import FluidMaterial
 from ..mesh import facet_sides
 from ..mesh.mapping import robust_mapping
-from ..physics.box_pml import BoxPMLProfile
+from ..mesh.oriented import oriented_facets
 from ..physics.acoustics import (
     PMLProfile,
     StretchInterpolant,
@@ -65,12 +64,15 @@ from ..physics.acoustics import (
     helmholtz_mass_form,
     helmholtz_stiffness_form,
     radial_cross_form,
-    radial_stiffness_form,
     surface_gradient_form,
     tangential_stiffness_form,
     weighted_mass_form,
     weighted_surface_gradient_form,
 )
+from ..physics.box_pml import BoxPMLProfile
+from . import box_layer
+from .layer_forms import WeightedDirectionalForm as _WeightedRadialForm
+from .layer_forms import pml_coefficient as _pml_coefficient
 from .structure import WHOLE_MESH
 from .affine import (
     I_OMEGA,
@@ -90,15 +92,6 @@ logger = logging.getLogger(__name__)
 MIN_ELEMENTS_PER_WAVELENGTH = 3.0
 
 
-def _pml_coefficient(name: str, kind: str, pml: PMLProfile | BoxPMLProfile, *parameters: float
-                     ) -> Coefficient:
-    """A PML coefficient of ``kind``
-    (:data:`~vibroacoustic.system.coefficients.COEFFICIENT_KINDS`): the stretch's ``alpha``
-    and frequency shift ``omega_s``, then ``parameters``."""
-    assert pml.frequency_shift is not None  # PMLProfile.__post_init__ sets the default
-    return Coefficient(name, kind=kind, parameters=(pml.alpha, pml.frequency_shift, *parameters))
-
-
 def _groups(mapping: dict | None) -> dict[str, np.ndarray]:
     return {k: np.asarray(v) for k, v in (mapping or {}).items() if not k.startswith("gmsh:")}
 
@@ -115,36 +108,6 @@ def _pick(groups: dict[str, np.ndarray], wanted: Sequence[str], kind: str) -> np
     if not wanted:
         return np.zeros(0, dtype=np.int64)
     return np.unique(np.concatenate([groups[n] for n in wanted]))
-
-
-class _WeightedRadialForm:
-    """:data:`~vibroacoustic.physics.acoustics.radial_stiffness_form` for many weights on
-    one basis: the radial derivatives of the local basis functions and the sparsity
-    pattern are computed once, each weight then costs one contraction and one
-    ``bincount`` (the PML's interpolated radial factor needs three weights per node; equal
-    to the form's own assembly to round-off, ``tests/test_pml_map.py``)."""
-
-    def __init__(self, basis: Basis, rhat: np.ndarray) -> None:
-        self.radial = np.stack([np.einsum("deq,deq->eq", phi[0].grad, rhat)
-                                for phi in basis.basis])  # (local dofs, elements, points)
-        self.dx = np.asarray(basis.dx)
-        dofs = np.asarray(basis.element_dofs)
-        n = dofs.shape[0]
-        rows = np.broadcast_to(dofs[:, None, :], (n, n, dofs.shape[1])).ravel()
-        cols = np.broadcast_to(dofs[None, :, :], (n, n, dofs.shape[1])).ravel()
-        pattern = sp.csr_matrix((np.ones(rows.size), (rows, cols)), shape=(basis.N, basis.N))
-        pattern.sort_indices()
-        self.indptr, self.indices = pattern.indptr, pattern.indices
-        keys = (np.repeat(np.arange(basis.N, dtype=np.int64), np.diff(pattern.indptr))
-                * basis.N + pattern.indices)
-        self.position = np.searchsorted(keys, rows.astype(np.int64) * basis.N + cols)
-        self.shape = (basis.N, basis.N)
-
-    def assemble(self, weight: np.ndarray) -> sp.csr_matrix:
-        """``int weight (rhat . grad p)(rhat . grad q) dV``."""
-        local = np.einsum("ieq,jeq,eq->ije", self.radial, self.radial, weight * self.dx)
-        data = np.bincount(self.position, weights=local.ravel(), minlength=self.indices.size)
-        return sp.csr_matrix((data, self.indices, self.indptr), shape=self.shape)
 
 
 class AcousticModel:
@@ -344,74 +307,19 @@ class AcousticModel:
     def _assemble_box_pml(self, pml: BoxPMLProfile, c2: float
                           ) -> tuple[list[tuple[Coefficient, sp.spmatrix]], sp.spmatrix,
                                      sp.spmatrix]:
-        """The Cartesian layer of :mod:`vibroacoustic.physics.box_pml`: ``Lambda_ii``
-        through the interpolated ``1 / (1 + beta sigma_i)`` (three matrices per node, each
-        the sum over the three directions), ``det J`` as four mass matrices."""
-        mesh, elems = self.mesh, self.pml_elements
-        p2 = Basis(mesh, self.element, intorder=self.intorder, elements=elems)
-        self._check_pml_box(pml, mesh.p[:, np.unique(mesh.t[:, elems])])
-        x = np.asarray(p2.global_coordinates())
-        w = pml.weights(x)
-        interp = StretchInterpolant.fit(0.0, pml.sigma_max, pml.frequency_shift,
-                                        pml.stretch_scale, pml.stretch_tolerance)
-        self.pml_stretch = interp
-        m0 = weighted_mass_form.assemble(p2, weight=np.ones(x.shape[1:])) / c2
-        terms: list[tuple[Coefficient, sp.spmatrix]] = [
-            (_pml_coefficient(f"-omega^2 alpha^{n}/omega^^{n}", "pml_mass", pml, n),
-             weighted_mass_form.assemble(p2, weight=weight) / c2)
-            for n, weight in enumerate(w.det, start=1)]
-        axes = [_WeightedRadialForm(p2, np.broadcast_to(np.eye(3)[i][:, None, None], x.shape))
-                for i in range(3)]
-        lagrange = [interp.weights(w.sigma[i]) for i in range(3)]
-        for k, qk in enumerate(interp.nodes):
-            for m, name in enumerate((f"omega^/(omega^+alpha q_{k})",
-                                      f"2 alpha/(omega^+alpha q_{k})",
-                                      f"alpha^2/(omega^(omega^+alpha q_{k}))")):
-                factor = (np.ones_like(w.pair_sum), w.pair_sum, w.pair_product)[m]
-                matrix = sum(axes[i].assemble(lagrange[i][k] * factor[i]) for i in range(3))
-                terms.append((_pml_coefficient(name, "pml_radial", pml, float(qk), m), matrix))
-        logger.info("box PML: %d interpolation nodes for sigma in [0, %.4g] 1/s (error %.1e)",
-                    interp.nodes.size, pml.sigma_max, interp.max_error)
-        zero = sp.csr_matrix(m0.shape)
+        """The Cartesian layer (:func:`~vibroacoustic.system.box_layer.box_layer_terms`)."""
+        elems = self.pml_elements
+        box_layer.check_box_layer(pml, self.mesh.p[:, np.unique(self.mesh.t[:, elems])])
+        p2 = Basis(self.mesh, self.element, intorder=self.intorder, elements=elems)
+        terms, zero, m0, self.pml_stretch = box_layer.box_layer_terms(p2, pml, c2)
         return terms, zero, m0
 
     def _assemble_box_termination(self, boundary: str) -> list[tuple[Coefficient, sp.spmatrix]]:
-        """Plane-wave condition ``d_n~ p = -ik p`` on the box layer's outer walls:
-        ``i omega / c oint s_a s_b p q dS`` with ``s_a, s_b`` the stretches along the
-        wall (Nanson's formula; :mod:`vibroacoustic.physics.box_pml`)."""
-        pml = self.pml
-        assert isinstance(pml, BoxPMLProfile)
-        fb = self.facet_basis(boundary)
-        n = np.abs(np.asarray(fb.normals))
-        if not np.allclose(n.max(axis=0), 1.0, atol=1e-6):
-            raise ValueError(f"pml_outer={boundary!r} is not on the box layer's outer walls: "
-                             "some of its facets are not normal to x, y or z")
-        axis = n.argmax(axis=0)  # (facets, points)
-        w = pml.weights(np.asarray(fb.global_coordinates()))
-        pair_sum = np.take_along_axis(w.pair_sum, axis[None], axis=0)[0]
-        pair_product = np.take_along_axis(w.pair_product, axis[None], axis=0)[0]
-        c = self.fluid.sound_speed
-        return [
-            (I_OMEGA, weighted_mass_form.assemble(fb, weight=np.ones_like(pair_sum)) / c),
-            (_pml_coefficient("i omega alpha/omega^", "pml_i_omega", pml, 1),
-             weighted_mass_form.assemble(fb, weight=2.0 * pair_sum) / c),
-            (_pml_coefficient("i omega (alpha/omega^)^2", "pml_i_omega", pml, 2),
-             weighted_mass_form.assemble(fb, weight=pair_product) / c)]
-
-    def _check_pml_box(self, pml: BoxPMLProfile, points: np.ndarray) -> None:
-        """The layer's vertices must lie between the two boxes and reach the outer walls
-        (to 5 % of ``L``): otherwise the profile is not that of the mesh."""
-        slack = 0.05 * pml.thickness
-        lo, hi = np.asarray(pml.lower)[:, None], np.asarray(pml.upper)[:, None]
-        inside = np.max(np.maximum(lo - points, points - hi), axis=0)  # < 0: inside the box
-        outer = np.max(np.maximum(pml.outer_lower[:, None] - points,
-                                  points - pml.outer_upper[:, None]), axis=0)
-        if inside.min() < -slack or outer.max() > slack or outer.max() < -slack:
-            raise ValueError(f"the PML elements do not fill the box layer {list(pml.lower)} .. "
-                             f"{list(pml.upper)} m, {pml.thickness:.4g} m thick: their vertices "
-                             f"reach {-inside.min():.4g} m inside the inner box and "
-                             f"{outer.max():.4g} m beyond the outer one; are the profile's "
-                             "lower/upper/thickness those of the mesh?")
+        """The plane-wave condition on the box layer's outer walls
+        (:func:`~vibroacoustic.system.box_layer.box_termination_terms`)."""
+        assert isinstance(self.pml, BoxPMLProfile)
+        return box_layer.box_termination_terms(self.facet_basis(boundary), self.pml,
+                                               self.fluid.sound_speed, boundary)
 
     def _check_pml_radii(self, pml: PMLProfile, points: np.ndarray) -> None:
         """The layer's vertices must span ``R .. R + L`` about the centre (both ends to 5 %
