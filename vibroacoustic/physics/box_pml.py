@@ -48,11 +48,14 @@ grad p) . n dS = (prod_{j != i} s_j) d_x~i p dS`` on a face of normal ``e_i``, t
 beta^2]``, the ``pml_i_omega`` kinds). What the layer has not absorbed at the wall is then
 not sent back at normal incidence.
 
-Low frequency. Unshifted, ``s = 1 - i sigma / omega`` grows as ``1 / omega``: at ``k d <<
-1`` the layer compresses the near field over a complex distance far larger than the box,
-which its elements do not resolve. The box layer is made for the band where the body is
-not compact (``k`` times the box's half-diagonal of order one or more); below it the
-spherical layer with its Bayliss-Turkel termination is the one to use (``docs/pml.md``).
+Low frequency. Unshifted, ``s = 1 - i sigma / omega`` grows as ``1 / omega``: once the
+layer is a small fraction of a wavelength it compresses the near field over a complex
+distance far larger than the box, which its elements do not resolve. Measured on a sphere
+in a box (``docs/pml.md``), the layer holds from ``L >= 0.12 lambda``
+(:data:`MIN_LAYER_WAVELENGTHS`, :attr:`BoxPMLProfile.absorbing_from_hz`); a complex
+frequency shift does not extend that (below ``omega_s`` the box becomes a closed, real
+cavity). Below it the spherical layer with its Bayliss-Turkel termination is the one to
+use (:mod:`vibroacoustic.models.band_split` joins the two).
 """
 
 from __future__ import annotations
