@@ -13,7 +13,7 @@ The layer is ``x~_i = x_i + beta Sigma(d_i)`` (:mod:`vibroacoustic.physics.box_p
   power of the outgoing modes ``h_n(kr) P_n(cos theta)``, ``n = 0, 1, 2`` (Morse & Ingard 7.2,
   :mod:`exact.spheres`) within 0.05 dB at 1 kHz (measured -0.012 / +0.012 / -0.036 dB; the
   tolerance is the issue's target, 1.4x the worst measured). With the time convention's sign
-  flipped the layer amplifies, and the same check fails by more than 1 dB.
+  flipped the layer amplifies, and the same check fails: the power comes out negative.
 """
 
 from __future__ import annotations
@@ -137,7 +137,7 @@ def _errors_db(model, frequency_hz, modes=(0, 1, 2)):
 
 def test_sphere_in_a_box_radiates_the_closed_form_powers(box_mesh, box_model):
     """Monopole, dipole and quadrupole within 0.05 dB at 1 kHz in air; the flipped sign
-    (an amplifying layer) is off by more than 1 dB."""
+    (an amplifying layer) is off by more than 1 dB (measured: a negative power)."""
     errors = _errors_db(box_model, 1000.0)
     assert max(abs(e) for e in errors.values()) < 0.05, errors
     wrong = _errors_db(_model(box_mesh, convention="exp(-iwt)"), 1000.0, modes=(0,))
