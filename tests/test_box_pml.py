@@ -200,10 +200,12 @@ normal_velocity_ms = "0.01 * cos(theta)"
 """
 
 
+@pytest.mark.slow
 def test_box_layer_from_a_case_file(tmp_path):
     """``[pml] shape = "box"`` measures the layer from the mesh (interface 0.2 m, 0.1 m
     thick) and radiates the dipole's closed-form power at 1 kHz (0.05 dB, as above); a
-    stated thickness that is not the mesh's, and a sphere-only key, are refused by name."""
+    stated thickness that is not the mesh's, and a sphere-only key, are refused by name.
+    Slow: 16-22 s, a second assembly of the layer the other tests check."""
     from vibroacoustic.case import CaseError, solve_case
 
     path = tmp_path / "sphere_in_box.msh"
