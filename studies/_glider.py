@@ -39,8 +39,8 @@ import numpy as np
 from geometry.sizing import MeshSizing, fluid_element_size, sizing_preset
 from vibroacoustic.conventions import acceleration_level_db, insertion_loss_db
 from vibroacoustic.models.drives import DEFAULT_DRIVES, DRIVES as DRIVE_LOADS, check_drives
-from vibroacoustic.models.band_split import (box_domain, box_sizing, medium_material,
-                                             sweep_in_bands)
+from vibroacoustic.models.band_split import (TOP_FLUID_SIZE, TOP_PML_THICKNESS, box_domain,
+                                             box_sizing, medium_material, sweep_in_bands)
 from vibroacoustic.models.glider import GliderSweep, GliderSweepResult
 from vibroacoustic.models.glider_result import glider_dataset
 from vibroacoustic.models.isolation import CONFIGURATIONS, REFERENCE_CONFIGURATION
@@ -83,7 +83,7 @@ logger = logging.getLogger(__name__)
 #: for 41 frequencies (benchmarks/README.md).
 FREQ_HZ = np.arange(10.0, 2000.0 + 0.5, 1.0)
 
-#: Media swept in two bands, a sphere below and a box hugging the glider above
+#: Media swept in bands, a sphere below and boxes hugging the glider above
 #: (:mod:`vibroacoustic.models.band_split`): air, whose short wavelength the sphere's
 #: mesh does not resolve above a few hundred Hz.
 SPLIT_MEDIA = ("air",)
@@ -356,15 +356,19 @@ def run_media(media: Sequence[str], mesh: str, freq_hz: Sequence[float] | np.nda
 def _run_split(medium: str, mesh: str, freq: np.ndarray, fields_dir: str | Path | None,
                snapshots_hz: Sequence[float], options: Mapping[str, Any],
                model: GliderModel) -> GliderSweepResult:
-    """A light fluid's sweep in two bands (:mod:`vibroacoustic.models.band_split`): the
+    """A light fluid's sweep in three bands (:mod:`vibroacoustic.models.band_split`): the
     sphere of :func:`medium_sizing` below, the box with its fluid sized for the medium
-    above."""
+    above, and the finer box with a thinner layer where that one stops resolving (built
+    only if the grid reaches there)."""
     material = medium_material(medium)
     common = dict(configuration_names=CONFIGURATIONS, medium=medium, **model.sweep_options())
+    low = {**common, "sizing": medium_sizing(medium, mesh)}
     high = {**common, "sizing": box_sizing(mesh, material),
             "fluid_domain": box_domain(material), "power_method": "wet_surface"}
-    low = {**common, "sizing": medium_sizing(medium, mesh)}
-    return sweep_in_bands([low, high], freq,
+    top = {**common, "sizing": box_sizing(mesh, material, TOP_FLUID_SIZE),
+           "fluid_domain": box_domain(material, pml_thickness=TOP_PML_THICKNESS),
+           "power_method": "wet_surface"}
+    return sweep_in_bands([low, high, top], freq,
                           snapshots_hz=None if fields_dir is None else snapshots_hz,
                           snapshot_dir=fields_dir, **options)
 

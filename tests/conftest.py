@@ -1,5 +1,6 @@
-"""Test configuration: make the helper modules beside the tests importable, and keep the
-BLAS thread variables of the test process as they were when the session started."""
+"""Test configuration: make the helper modules beside the tests importable, run BLAS on one
+thread per xdist worker, and keep the BLAS thread variables of the test process as they
+were when the session started."""
 
 import os
 import sys
@@ -11,6 +12,17 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent))
 
 from vibroacoustic.parallel import BLAS_THREAD_VARIABLES, restore_environment  # noqa: E402
+
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    # Under ``pytest -n 2`` two workers share the two cores: one BLAS thread each, here and
+    # in the subprocesses the tests start (the same thread count, so the same bits). Measured
+    # on the default suite (2 cores, 2026-12-18): 450 s against 595 s with two threads per
+    # worker, whose spinning threads took 198 s of system time against 49 s.
+    import threadpoolctl
+
+    for _name in BLAS_THREAD_VARIABLES:
+        os.environ[_name] = "1"
+    threadpoolctl.threadpool_limits(1)
 
 _SESSION_START = {name: os.environ.get(name) for name in BLAS_THREAD_VARIABLES}
 

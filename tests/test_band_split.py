@@ -16,7 +16,9 @@ from geometry.sizing import fluid_element_size
 from vibroacoustic.materials import AIR, WATER
 from vibroacoustic.models.band_split import (
     BOX_FLUID_SIZE,
+    TOP_PML_THICKNESS,
     _joined,
+    band_start_hz,
     box_band_start_hz,
     box_domain,
     box_sizing,
@@ -30,6 +32,20 @@ from studies._glider import medium_sizing
 def test_box_band_starts_where_its_layer_absorbs():
     assert box_band_start_hz(box_domain(AIR)) == pytest.approx(0.12 * 343.0 / 0.15, rel=1e-12)
     assert box_band_start_hz(box_domain(WATER, pml_thickness=0.3)) == pytest.approx(600.0)
+
+
+def test_a_finer_box_takes_over_where_the_coarser_stops_resolving():
+    """A box band after a box band starts where the one below stops resolving the fluid,
+    or where its own layer absorbs (0.12 c / L = 686 Hz for air and 0.06 m) if higher,
+    never below the band before; after the sphere, where its layer absorbs."""
+    top = {"fluid_domain": box_domain(AIR, pml_thickness=TOP_PML_THICKNESS)}
+    high = {"fluid_domain": box_domain(AIR)}
+    assert band_start_hz({}, 0, 0.0, None, False) == 0.0
+    assert band_start_hz(high, 1, 0.0, 488.0, False) == pytest.approx(274.4)
+    assert band_start_hz(top, 2, 274.4, 1324.0, True) == 1324.0
+    assert band_start_hz(top, 2, 274.4, 500.0, True) == pytest.approx(686.0)
+    assert band_start_hz(top, 2, 900.0, None, True) == 900.0
+    assert band_start_hz(top, 2, 274.4, 1324.0, False) == pytest.approx(686.0)
 
 
 def test_box_sizing_sizes_the_fluid_only():
@@ -68,6 +84,45 @@ def test_joined_puts_each_band_on_its_frequencies():
     assert out.metadata["wall_time_s"] == {"setup": 3.0, "run": 30.0, "per_frequency": 7.5}
 
 
+class _Sweep:
+    """Stands in for GliderSweep: band ``band`` resolves to ``resolved`` Hz and returns
+    :func:`_result` values; records which bands were built."""
+
+    built: list[int] = []
+
+    def __init__(self, band, resolved, fluid_domain=None):
+        self.band, self.resolved_frequency_hz, self.fluid_domain = band, resolved, fluid_domain
+        self.power_method, self.coupling, self.n_unknowns = "wet_surface", "two_way", band
+        _Sweep.built.append(band)
+
+    def run(self, freq, **_):
+        return _result(freq, self.band)
+
+
+def test_three_bands_each_where_it_holds(monkeypatch):
+    """Sphere (resolves 488 Hz) to the box layer's 274.4 Hz, the box (resolves 1324 Hz) to
+    there, the finer box (resolves 2010 Hz) above; nothing above 2010 Hz, and a band
+    that no frequency of the grid reaches is not built."""
+    import vibroacoustic.models.band_split as band_split
+
+    monkeypatch.setattr(band_split, "GliderSweep", _Sweep)
+    bands = [{"band": 1, "resolved": 488.0},
+             {"band": 2, "resolved": 1324.0, "fluid_domain": box_domain(AIR)},
+             {"band": 3, "resolved": 2010.0,
+              "fluid_domain": box_domain(AIR, pml_thickness=TOP_PML_THICKNESS)}]
+    freq = np.array([100.0, 300.0, 1000.0, 1500.0, 2000.0, 2500.0])
+    _Sweep.built = []
+    out = sweep_in_bands(bands, freq)
+    expected = np.array([1e4 + 100, 2e4 + 300, 2e4 + 1000, 3e4 + 1500, 3e4 + 2000, np.nan])
+    np.testing.assert_array_equal(out.acceleration("none"), expected)
+    assert [(b["from_hz"], b["to_hz"]) for b in out.metadata["bands"]] == [
+        (0.0, pytest.approx(274.4)), (pytest.approx(274.4), 1324.0), (1324.0, None)]
+    assert out.metadata["unresolved_gap_hz"] == []
+    _Sweep.built = []
+    sweep_in_bands(bands, [100.0, 300.0])
+    assert _Sweep.built == [1, 2]
+
+
 def test_bands_that_cannot_be_joined_are_refused():
     with pytest.raises(ValueError, match="bands=\\[\\] is not allowed"):
         sweep_in_bands([], [100.0])
@@ -75,9 +130,9 @@ def test_bands_that_cannot_be_joined_are_refused():
                                          "first needs a box"):
         sweep_in_bands([{"medium": "air"}, {"medium": "air",
                                             "fluid_domain": FluidDomain(AIR)}], [100.0])
-    with pytest.raises(ValueError, match="each must start above the one before"):
-        sweep_in_bands([{}, {"fluid_domain": box_domain(AIR, pml_thickness=0.1)},
-                        {"fluid_domain": box_domain(AIR, pml_thickness=0.2)}], [100.0])
+    with pytest.raises(ValueError, match="bands\\[2\\] is not allowed: every band after the "
+                                         "first needs a box"):
+        sweep_in_bands([{}, {"fluid_domain": box_domain(AIR)}, {}], [100.0])
     with pytest.raises(ValueError, match="medium='vacuum' is not allowed"):
         medium_material("vacuum")
     with pytest.raises(ValueError, match="frequencies_hz"):

@@ -224,12 +224,12 @@ def test_cli_frequency_options_are_checked(argv, message, capsys):
     assert message in capsys.readouterr().err
 
 
-def test_glider_study_writes_named_columns(tmp_path, monkeypatch):
+def test_glider_study_writes_named_columns(tmp_path):
     """fig17 on two frequencies, coarse mesh, in vacuo and in water: panels
     fig17<a|b>_<drive> and their 1/3-octave twins, columns <configuration>_<medium> of the
     insertion loss, captions and the validity limits (the physics is tested in
-    tests/test_glider_sweep.py)."""
-    monkeypatch.setenv("VIBROACOUSTIC_MESH_CACHE", str(tmp_path / "cache"))
+    tests/test_glider_sweep.py). The session's mesh cache: the coarse glider meshes are
+    those of the other glider tests."""
     assert main(["-q", "study", "fig17", "--mesh", "coarse", "--out", str(tmp_path),
                  "--freq-min", "300", "--freq-max", "800", "--freq-count", "2"]) == 0
     folder = tmp_path / "fig17"

@@ -10,7 +10,12 @@ absorbs only where it is a fair fraction of a wavelength thick (``L >= 0.12 lamb
 * **low band**, ``f < 0.12 c / L``: the spherical layer with its Bayliss-Turkel termination
   and the outgoing-wave power (exact down to 10 Hz), on the medium's usual mesh;
 * **high band**, ``0.12 c / L <= f``: the box layer, on a mesh whose fluid is sized for
-  air (:data:`BOX_FLUID_SIZE`), with the wet-surface power.
+  air (:data:`BOX_FLUID_SIZE`), with the wet-surface power;
+* optionally a **top band** and more: a finer box (:data:`TOP_FLUID_SIZE`) with a thinner
+  layer (:data:`TOP_PML_THICKNESS`, which still absorbs there), from where the band below
+  stops resolving the fluid up to 2 kHz. A finer mesh is dearer, so each box band after
+  another box band starts where the one below stops resolving (or where its own layer
+  absorbs, if that is higher).
 
 Each band is swept by its own :class:`~vibroacoustic.models.glider.GliderSweep` (assembled
 once, then released before the next is built) up to the frequency its mesh resolves; the
@@ -40,8 +45,9 @@ from ..physics.box_pml import MIN_LAYER_WAVELENGTHS
 from .glider import GliderSweep
 from .glider_result import GliderSweepResult
 
-__all__ = ["BOX_CLEARANCE", "BOX_PML_THICKNESS", "BOX_FLUID_SIZE", "box_domain",
-           "box_sizing", "box_band_start_hz", "medium_material", "sweep_in_bands"]
+__all__ = ["BOX_CLEARANCE", "BOX_PML_THICKNESS", "BOX_FLUID_SIZE", "TOP_PML_THICKNESS",
+           "TOP_FLUID_SIZE", "box_domain", "box_sizing", "box_band_start_hz", "band_start_hz",
+           "medium_material", "sweep_in_bands"]
 
 logger = logging.getLogger(__name__)
 
@@ -53,6 +59,12 @@ BOX_PML_THICKNESS = 0.15
 #: resolves about 1.3 kHz (measured: 1324 Hz on ``coarse``, ``default`` and ``reference``);
 #: 0.03 m gave 1.75 kHz at twice the fluid unknowns (``docs/pml.md``).
 BOX_FLUID_SIZE = 0.04
+#: The top band's layer thickness, m: absorbs from 0.12 c / L = 686 Hz in air, below
+#: where the band under it stops resolving air (1324 Hz), 2.3 of its elements thick.
+TOP_PML_THICKNESS = 0.06
+#: The top band's fluid element size, m: the longest-edge rule resolves air to about
+#: 2 kHz (``c / (3 h_max)`` with the measured ``h_max`` a little above the target).
+TOP_FLUID_SIZE = 0.026
 
 
 def box_domain(material: FluidMaterial, clearance: float = BOX_CLEARANCE,
@@ -77,6 +89,28 @@ def box_band_start_hz(domain: FluidDomain) -> float:
     return MIN_LAYER_WAVELENGTHS * domain.material.sound_speed / domain.pml_thickness
 
 
+def band_start_hz(options: Mapping[str, Any], index: int, previous_start: float,
+                  previous_resolved: float | None, previous_is_box: bool) -> float:
+    """Where band ``index`` (its :class:`GliderSweep` options) starts, Hz.
+
+    The first band starts at 0. A later band must have a box ``fluid_domain``; it starts
+    where its layer absorbs (:func:`box_band_start_hz`), not below where the band before
+    it starts and, after another box band, not below where that band's mesh stops
+    resolving the fluid (``previous_resolved``): the finer, dearer mesh is used only
+    where the coarser one no longer holds.
+    """
+    if index == 0:
+        return 0.0
+    domain = options.get("fluid_domain")
+    if not isinstance(domain, FluidDomain) or domain.shape != "box":
+        raise ValueError(f"bands[{index}] is not allowed: every band after the first needs a "
+                         "box fluid_domain (where it starts is where its layer absorbs)")
+    start = max(box_band_start_hz(domain), previous_start)
+    if previous_is_box and previous_resolved is not None:
+        start = max(start, previous_resolved)
+    return start
+
+
 def sweep_in_bands(bands: Sequence[Mapping[str, Any]], frequencies_hz: Sequence[float]
                    | np.ndarray, *, snapshots_hz: Sequence[float] | None = None,
                    snapshot_dir: Any = None, **run_options: Any) -> GliderSweepResult:
@@ -86,10 +120,11 @@ def sweep_in_bands(bands: Sequence[Mapping[str, Any]], frequencies_hz: Sequence[
     ----------
     bands : sequence of mappings
         :class:`~vibroacoustic.models.glider.GliderSweep` keyword arguments, lowest band
-        first, all of the same medium, configurations and drives. A band whose
-        ``fluid_domain`` is a box starts at :func:`box_band_start_hz`; the first band
-        starts at 0. Each band ends where the next starts, or at the frequency its mesh
-        resolves, whichever is lower.
+        first, all of the same medium, configurations and drives. Each band after the
+        first has a box ``fluid_domain`` and starts at :func:`band_start_hz`; each band
+        ends where the next starts, or at the frequency its mesh resolves, whichever is
+        lower. A band is built only if some frequency of the grid lies at or above its
+        start.
     frequencies_hz : sequence of float
         The grid, Hz.
     snapshots_hz, snapshot_dir, **run_options
@@ -103,16 +138,20 @@ def sweep_in_bands(bands: Sequence[Mapping[str, Any]], frequencies_hz: Sequence[
     freq = check.positive_array("frequencies_hz", frequencies_hz)
     if not bands:
         raise ValueError("bands=[] is not allowed: give at least one GliderSweep's options")
-    starts = [0.0] + [_start(b, i) for i, b in enumerate(bands) if i > 0]
-    if any(b <= a for a, b in zip(starts, starts[1:])):
-        raise ValueError(f"bands start at {starts} Hz: each must start above the one before")
-    ends = starts[1:] + [np.inf]
+    for index, options in enumerate(bands):  # refused before anything is built
+        band_start_hz(options, index, 0.0, None, False)
     parts: list[tuple[GliderSweepResult, np.ndarray]] = []
     reports: list[dict[str, Any]] = []
     gaps: list[list[float]] = []
-    for options, start, end in zip(bands, starts, ends):
+    start = 0.0
+    for index, options in enumerate(bands):
+        if not (freq >= start).any():
+            break  # no band from here on holds a frequency of the grid
         sweep = GliderSweep(**options)
         limit = sweep.resolved_frequency_hz
+        is_box = sweep.fluid_domain is not None and sweep.fluid_domain.shape == "box"
+        end = np.inf if index + 1 == len(bands) else \
+            band_start_hz(bands[index + 1], index + 1, start, limit, is_box)
         top = end if limit is None else min(end, limit)
         in_band = (freq >= start) & (freq < end)
         keep = in_band & (freq <= top)
@@ -136,19 +175,12 @@ def sweep_in_bands(bands: Sequence[Mapping[str, Any]], frequencies_hz: Sequence[
             report["metadata"] = result.metadata
             parts.append((result, keep))
         reports.append(report)
+        start = float(end)
         del sweep  # its matrices, before the next band's are assembled
     if not parts:
         raise ValueError(f"no band's mesh resolves any of frequencies_hz "
                          f"({freq.min():g}-{freq.max():g} Hz): {reports}")
     return _joined(parts, freq, reports, gaps)
-
-
-def _start(options: Mapping[str, Any], index: int) -> float:
-    domain = options.get("fluid_domain")
-    if not isinstance(domain, FluidDomain) or domain.shape != "box":
-        raise ValueError(f"bands[{index}] is not allowed: every band after the first needs a "
-                         "box fluid_domain (where it starts is where its layer absorbs)")
-    return box_band_start_hz(domain)
 
 
 def _joined(parts: list[tuple[GliderSweepResult, np.ndarray]], freq: np.ndarray,
