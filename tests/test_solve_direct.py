@@ -126,3 +126,49 @@ def test_solution_outlives_a_temporary_factorisation(backend):
     _skip_if_missing(backend)
     x = factorize(sp.eye(5, format="csr") * 2.0, backend=backend).solve(np.ones(5))
     np.testing.assert_array_equal(x, np.full(5, 0.5))
+
+
+def _laplacian_3d(m):
+    """The 7-point Laplacian of an ``m^3`` grid plus a complex shift: a 3-D sparse matrix
+    whose factors (nested dissection) are several times the matrix."""
+    lap1 = sp.diags([-1.0, 2.0, -1.0], [-1, 0, 1], shape=(m, m))
+    eye = sp.eye(m)
+    lap = (sp.kron(sp.kron(lap1, eye), eye) + sp.kron(sp.kron(eye, lap1), eye)
+           + sp.kron(sp.kron(eye, eye), lap1))
+    return (lap + (0.1 + 0.05j) * sp.eye(m ** 3)).tocsr()
+
+
+@pytest.mark.mumps
+def test_mumps_goes_out_of_core_where_its_estimate_does_not_fit(tmp_path, monkeypatch):
+    """``out_of_core="auto"``: in core under the memory available now; with a budget
+    between MUMPS's two estimates, out of core, its factor files in ``$MUMPS_OOC_TMPDIR``
+    while the factorisation lives and gone after, and the same solution to round-off
+    (the same backward-stable LU, :data:`RESIDUAL`); under both estimates a MemoryError
+    naming them."""
+    from vibroacoustic.solve.direct import IN_CORE_MEMORY_FRACTION
+
+    _skip_if_missing("mumps")
+    monkeypatch.setenv("MUMPS_OOC_TMPDIR", str(tmp_path))
+    a = _laplacian_3d(25)
+    b = np.random.default_rng(5).standard_normal(a.shape[0]) + 0j
+    in_core = factorize(a, backend="mumps")
+    estimate = in_core.metadata["estimated_bytes"]
+    assert in_core.metadata["out_of_core"] is False
+    assert 0 < estimate["out_of_core"] < estimate["in_core"] / 2
+    assert list(tmp_path.iterdir()) == []
+    between = (estimate["out_of_core"] + estimate["in_core"]) / 2 / IN_CORE_MEMORY_FRACTION
+    ooc = factorize(a, backend="mumps", memory_bytes=between)
+    assert ooc.metadata["out_of_core"] is True
+    assert [f.name[:6] for f in tmp_path.iterdir()] and \
+        all(f.name.startswith("mumps_") for f in tmp_path.iterdir())
+    x, y = in_core.solve(b), ooc.solve(b)
+    assert np.linalg.norm(a @ y - b) / np.linalg.norm(b) < RESIDUAL
+    assert np.linalg.norm(x - y) / np.linalg.norm(x) < RESIDUAL
+    del ooc
+    assert list(tmp_path.iterdir()) == []
+    assert factorize(a, backend="mumps", out_of_core=True).metadata["out_of_core"] is True
+    with pytest.raises(MemoryError, match=r"needs an estimated .* GB in core and .* GB out "
+                                          r"of core; .* GB are available"):
+        factorize(a, backend="mumps", memory_bytes=estimate["out_of_core"] / 2)
+    with pytest.raises(ValueError, match="out_of_core='yes' is not allowed"):
+        factorize(a, backend="mumps", out_of_core="yes")

@@ -61,8 +61,17 @@ SUPERLU_OPTIONS: dict[str, Any] = {
     "options": {"SymmetricMode": True},
 }
 
-#: MUMPS options: scotch was the fastest ordering available here; 1 % threshold pivoting.
-MUMPS_OPTIONS: dict[str, Any] = {"ordering": "scotch", "pivot_tol": 0.01}
+#: MUMPS options: scotch was the fastest ordering available here; 1 % threshold pivoting;
+#: factors in core unless MUMPS's own estimate says they do not fit
+#: (:class:`MumpsFactorization`).
+MUMPS_OPTIONS: dict[str, Any] = {"ordering": "scotch", "pivot_tol": 0.01,
+                                 "out_of_core": "auto"}
+
+#: ``out_of_core="auto"`` keeps the factors in core while MUMPS's estimate of the in-core
+#: factorisation is at most this share of the memory available when it starts.
+IN_CORE_MEMORY_FRACTION = 0.85
+
+_MB = 1_000_000  # MUMPS reports its estimates in millions of bytes
 
 # Scotch 7 orders with several threads by default, and its threaded nested dissection is
 # not reproducible: on the coarse glider two reduced sweeps in one process gave bases of
@@ -239,17 +248,73 @@ def scotch_random_reset() -> Callable[[], None] | None:
 
 
 class MumpsFactorization(Factorization):
-    """MUMPS (sequential) through python-mumps with :data:`MUMPS_OPTIONS`."""
+    """MUMPS (sequential) through python-mumps with :data:`MUMPS_OPTIONS`.
+
+    The analysis runs first and gives MUMPS's estimates of the factorisation's memory in
+    core and out of core (factors written to disk, in ``$MUMPS_OOC_TMPDIR`` or ``/tmp``,
+    and removed with the factorisation). ``out_of_core`` decides: ``"auto"`` (default)
+    factorises in core when that estimate is at most :data:`IN_CORE_MEMORY_FRACTION` of
+    ``memory_bytes`` (default: the memory available now), else out of core when that
+    estimate fits, else raises :class:`MemoryError` naming both estimates; ``True`` or
+    ``False`` force the choice. Out of core, the factors are the same to round-off
+    (the solve reads them back from disk; measured on a 27 k-unknown 3-D Laplacian:
+    36 against 115 MB during the factorisation, residual 1.3e-12 both ways).
+    :attr:`metadata` records the choice and both estimates.
+    """
 
     backend = "mumps"
 
     def _factor(self, matrix: sp.csc_matrix) -> None:
         mumps = _import_mumps()
+        options = dict(self.options)
+        mode = options.pop("out_of_core", "auto")
+        if "ooc" in options:  # python-mumps's own name for it
+            mode = bool(options.pop("ooc"))
+        budget = options.pop("memory_bytes", None)
+        if mode not in ("auto", True, False):
+            raise ValueError(f"out_of_core={mode!r} is not allowed: must be 'auto', True or "
+                             "False")
         reset = scotch_random_reset()
         if reset is not None:  # the ordering, and so the last bits, depend on nothing else
             reset()
         self._ctx = mumps.Context()  # keeps its own copy of the COO arrays
-        self._ctx.factor(matrix.tocoo(), **self.options)
+        ordering = options.pop("ordering", "auto")
+        self._ctx.analyze(matrix.tocoo(), ordering=ordering)
+        stats = self._ctx.analysis_stats
+        self.estimated_bytes = {"in_core": int(stats.est_mem_incore) * _MB,
+                                "out_of_core": int(stats.est_mem_ooc) * _MB}
+        self.out_of_core = bool(mode) if mode != "auto" else \
+            self._needs_out_of_core(budget)
+        if self.out_of_core:
+            logger.info("MUMPS out of core for n=%d: %.1f GB estimated in core, %.1f GB out "
+                        "of core", matrix.shape[0], self.estimated_bytes["in_core"] / 1e9,
+                        self.estimated_bytes["out_of_core"] / 1e9)
+        self._ctx.factor(ordering=ordering, ooc=self.out_of_core, reuse_analysis=True,
+                         **options)
+
+    def _needs_out_of_core(self, budget: int | None) -> bool:
+        from .memory import available_memory_bytes
+
+        available = int(available_memory_bytes() if budget is None else budget)
+        allowed = IN_CORE_MEMORY_FRACTION * available
+        if self.estimated_bytes["in_core"] <= allowed:
+            return False
+        if self.estimated_bytes["out_of_core"] <= allowed:
+            return True
+        raise MemoryError(
+            f"the MUMPS factorisation of n={self.shape[0]} (nnz={self.nnz}) needs an "
+            f"estimated {self.estimated_bytes['in_core'] / 1e9:.1f} GB in core and "
+            f"{self.estimated_bytes['out_of_core'] / 1e9:.1f} GB out of core; "
+            f"{available / 1e9:.1f} GB are available ({IN_CORE_MEMORY_FRACTION:.0%} of it "
+            "allowed): use a coarser mesh, or the iterative solver "
+            "(vibroacoustic.solve.iterative)")
+
+    @property
+    def metadata(self) -> dict[str, Any]:
+        """As :attr:`Factorization.metadata`, plus ``out_of_core`` (bool) and MUMPS's
+        ``estimated_bytes`` in and out of core."""
+        return {**super().metadata, "out_of_core": self.out_of_core,
+                "estimated_bytes": dict(self.estimated_bytes)}
 
     def _solve(self, rhs: np.ndarray) -> np.ndarray:
         if np.iscomplexobj(rhs) and self.dtype.kind == "f":
