@@ -189,6 +189,35 @@ def test_cli_list_and_errors(capsys):
     assert main(["study"]) == 2
 
 
+def test_cli_errors_are_one_line_with_an_exit_status(tmp_path, monkeypatch, capsys):
+    """Bad input: exit 2 and one line naming it (an --out that is a file, a case file that
+    is not UTF-8); a run that fails: exit 1, the error's type and a pointer to --debug;
+    with --debug the exception itself."""
+    afile = tmp_path / "afile"
+    afile.write_text("")
+    assert main(["-q", "study", "fig06", "--out", str(afile)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and str(afile) in err and "Not a directory" in err
+    case = tmp_path / "case.toml"
+    case.write_bytes(b"\xff\xfe[mesh]\n")
+    assert main(["solve", str(case)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "not UTF-8 text" in err and str(case) in err
+
+    class FailingStudy:
+        @staticmethod
+        def run():
+            raise RuntimeError("MUMPS failed with error -9")
+
+    monkeypatch.setattr(studies, "load", lambda name: FailingStudy)
+    assert main(["-q", "study", "fig06", "--out", str(tmp_path)]) == 1
+    err = capsys.readouterr().err
+    assert err == ("vibroacoustic study: RuntimeError: MUMPS failed with error -9 (--debug "
+                   "shows where)\n")
+    with pytest.raises(RuntimeError, match="error -9"):
+        main(["-q", "--debug", "study", "fig06", "--out", str(tmp_path)])
+
+
 def test_console_entry_point_help():
     """The installed command answers --help (run as a subprocess, as a user would)."""
     out = subprocess.run([sys.executable, "-m", "vibroacoustic", "--help"], capture_output=True,

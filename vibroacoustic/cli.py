@@ -32,6 +32,8 @@ def build_parser() -> argparse.ArgumentParser:
     verbosity = parser.add_mutually_exclusive_group()
     verbosity.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
     verbosity.add_argument("-q", "--quiet", action="store_true", help="log warnings only")
+    parser.add_argument("--debug", action="store_true",
+                        help="show the traceback of an error (by default one line)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
     study = sub.add_parser("study", help="run a study (figures of the paper and beyond)",
@@ -308,14 +310,29 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     _configure_logging(args.verbose, args.quiet)
-    if args.command == "study":
-        return _run_studies(args)
-    if args.command == "mesh":
-        return _build_mesh(args)
-    if args.command == "solve":
-        return _solve_case(args)
-    parser.print_help()
-    return 0
+    commands = {"study": _run_studies, "mesh": _build_mesh, "solve": _solve_case}
+    if args.command not in commands:
+        parser.print_help()
+        return 0
+    try:
+        return commands[args.command](args)
+    except Exception as err:  # one line and an exit status; the traceback with --debug
+        if args.debug:
+            raise
+        status, text = _error_line(err)
+        print(f"vibroacoustic {args.command}: {text}"
+              + ("" if status == 2 else " (--debug shows where)"), file=sys.stderr)
+        return status
+
+
+def _error_line(err: Exception) -> tuple[int, str]:
+    """Exit status and message of an error that ends a command: 2 for bad input (a value
+    refused by name, a path that cannot be read or written), 1 for a run that failed."""
+    if isinstance(err, OSError) and err.filename is not None:
+        return 2, f"{err.filename}: {err.strerror or err}"
+    if isinstance(err, ValueError):  # the package refuses bad values by name
+        return 2, str(err)
+    return 1, f"{type(err).__name__}: {err}"
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -365,6 +365,9 @@ def load_case(path: str | Path, *, check_mesh: bool = True) -> Case:
             data = tomllib.load(handle)
     except tomllib.TOMLDecodeError as err:
         raise CaseError(f"{path}: not valid TOML ({err})") from None
+    except UnicodeDecodeError as err:
+        raise CaseError(f"{path}: not UTF-8 text (byte {err.start}: {err.reason}); TOML "
+                        "files are UTF-8") from None
     case = parse_case(data, base_dir=path.parent, source=path.resolve())
     if check_mesh:
         check_groups(case, mesh_groups(case.mesh_file))
