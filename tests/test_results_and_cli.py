@@ -96,6 +96,27 @@ def test_atomic_write_leaves_nothing_on_failure(tmp_path):
     assert os.listdir(tmp_path) == ["out.csv"]
 
 
+def test_a_study_folder_is_written_all_or_nothing(tmp_path, monkeypatch):
+    """A complete study folder has its metadata.json; when writing fails (here the
+    metadata itself), the files of that write are gone and so is the earlier run's
+    metadata.json: the folder reads as unfinished, with nothing of the failed run."""
+    import vibroacoustic.study_output as study_output
+
+    f = np.array([1.0, 2.0])
+    result = StudyResult("demo", (Panel("p", "t", f, {"a": f}, "y"),), {})
+    write_study(result, tmp_path, plots=False)
+    folder = tmp_path / "demo"
+    assert sorted(p.name for p in folder.iterdir()) == ["metadata.json", "p.csv", "results.nc"]
+
+    def full_disk(data, path):
+        raise OSError(28, "No space left on device", str(path))
+
+    monkeypatch.setattr(study_output, "write_json", full_disk)
+    with pytest.raises(OSError, match="No space left"):
+        write_study(result, tmp_path, plots=False)
+    assert list(folder.iterdir()) == []
+
+
 @pytest.mark.parametrize("kwargs, match", [
     (dict(curves={"a,b": np.ones(2)}), r"curve name 'a,b' is not allowed"),
     (dict(curves={"a": np.ones(3)}), r"curve 'a' has shape \(3,\), freq_hz has shape \(2,\)"),

@@ -11,7 +11,9 @@ This module holds the data objects and the plain writers: :func:`write_panel_csv
 xarray, so :mod:`vibroacoustic.plotting` and :mod:`vibroacoustic.dataset` can import it.
 
 Every file is written to a temporary name in the same folder and then renamed, so a
-crash never leaves a half-written file under the final name.
+crash never leaves a half-written file under the final name; and a folder of results is
+written all or nothing (:func:`result_folder`): its ``metadata.json`` comes last and marks
+it complete.
 """
 
 from __future__ import annotations
@@ -21,7 +23,8 @@ import logging
 import os
 import platform
 import sys
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
@@ -42,6 +45,7 @@ __all__ = [
     "json_text",
     "package_versions",
     "read_panel_csv",
+    "result_folder",
     "write_json",
     "write_panel_csv",
 ]
@@ -204,6 +208,41 @@ def json_text(data: Mapping[str, Any]) -> str:
     (arrays to lists, numpy scalars to numbers, complex to ``{"re", "im"}``, paths to
     strings)."""
     return json.dumps(data, default=_json_default)
+
+
+@contextmanager
+def result_folder(folder: str | os.PathLike[str], marker: str = "metadata.json"
+                  ) -> Iterator[list[Path]]:
+    """Write a folder of results all or nothing.
+
+    The folder's ``marker`` (the file the block writes last) is removed first, so a
+    reader sees the folder as unfinished until the block has written it again. The block
+    appends each path it writes to the yielded list; if the block raises, those files are
+    removed (a folder without its marker never holds a mix of two runs' files), and the
+    error goes on.
+
+    Parameters
+    ----------
+    folder : path-like
+        Created if missing.
+    marker : str, optional
+        Name of the completion marker in ``folder`` (default ``metadata.json``).
+
+    Yields
+    ------
+    list of pathlib.Path
+        Where the block records what it wrote.
+    """
+    where = Path(folder)
+    where.mkdir(parents=True, exist_ok=True)
+    (where / marker).unlink(missing_ok=True)
+    written: list[Path] = []
+    try:
+        yield written
+    except BaseException:
+        for path in written:
+            Path(path).unlink(missing_ok=True)
+        raise
 
 
 def write_json(data: Mapping[str, Any], path: str | os.PathLike[str]) -> Path:

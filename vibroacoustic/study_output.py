@@ -28,7 +28,8 @@ import os
 from pathlib import Path
 
 from .dataset import dataset_attrs, panels_dataset, write_netcdf
-from .results import StudyResult, package_versions, write_json, write_panel_csv
+from .results import (StudyResult, package_versions, result_folder, write_json,
+                      write_panel_csv)
 
 __all__ = ["write_study"]
 
@@ -61,27 +62,28 @@ def write_study(result: StudyResult, out_dir: str | os.PathLike[str], *,
     ``result.dataset`` already has are kept as they are.
     """
     folder = Path(out_dir) / result.study
-    written = []
-    for panel in result.panels:
-        written.append(write_panel_csv(panel, folder / f"{panel.name}.csv"))
-        if plots:
-            from .plotting import plot_panel  # matplotlib only when plotting
+    with result_folder(folder) as written:
+        for panel in result.panels:
+            written.append(write_panel_csv(panel, folder / f"{panel.name}.csv"))
+            if plots:
+                from .plotting import plot_panel  # matplotlib only when plotting
 
-            written.append(plot_panel(panel, folder / f"{panel.name}.png"))
-    meta = {
-        "study": result.study,
-        "written_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-        "panels": {p.name: {"title": p.title, "ylabel": p.ylabel, "curves": list(p.curves),
-                            "caption": p.caption, "valid_up_to_hz": p.valid_up_to_hz}
-                   for p in result.panels},
-        **result.metadata,
-        "versions": package_versions(),
-    }
-    ds = result.dataset if result.dataset is not None else panels_dataset(result)
-    own = {} if result.dataset is None else dict(result.dataset.attrs)
-    ds = ds.assign_attrs({**dataset_attrs(meta, title=result.study),
-                          "written_utc": meta["written_utc"], **own})
-    written.append(write_netcdf(ds, folder / "results.nc"))
-    written.append(write_json(meta, folder / "metadata.json"))
+                written.append(plot_panel(panel, folder / f"{panel.name}.png"))
+        meta = {
+            "study": result.study,
+            "written_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+            "panels": {p.name: {"title": p.title, "ylabel": p.ylabel,
+                                "curves": list(p.curves), "caption": p.caption,
+                                "valid_up_to_hz": p.valid_up_to_hz}
+                       for p in result.panels},
+            **result.metadata,
+            "versions": package_versions(),
+        }
+        ds = result.dataset if result.dataset is not None else panels_dataset(result)
+        own = {} if result.dataset is None else dict(result.dataset.attrs)
+        ds = ds.assign_attrs({**dataset_attrs(meta, title=result.study),
+                              "written_utc": meta["written_utc"], **own})
+        written.append(write_netcdf(ds, folder / "results.nc"))
+        written.append(write_json(meta, folder / "metadata.json"))
     logger.info("wrote %d files to %s", len(written), folder)
     return written

@@ -46,8 +46,9 @@ def _sweep(model: CaseModel, freqs: np.ndarray) -> tuple[dict[str, np.ndarray], 
 
 def solve_case(case_or_path: Case | str | Path, out_dir: str | Path | None = None
                ) -> CaseResult:
-    """Solve a case at its frequencies; with ``out_dir``, write ``results.csv`` and
-    ``metadata.json`` there (atomically).
+    """Solve a case at its frequencies; with ``out_dir``, write ``results.csv``,
+    ``results.nc`` and ``metadata.json`` there (each atomically, ``metadata.json`` last;
+    all or nothing: :func:`~vibroacoustic.results.result_folder`).
 
     The system is assembled once (an affine operator over the active unknowns); each
     frequency is one weighted sum of stored matrices, one factorisation and one solve.
@@ -58,7 +59,7 @@ def solve_case(case_or_path: Case | str | Path, out_dir: str | Path | None = Non
         ``freq_hz``, the columns of the CSV, the metadata and the paths written.
     """
     from ..dataset import write_netcdf
-    from ..results import Panel, write_json, write_panel_csv
+    from ..results import Panel, result_folder, write_json, write_panel_csv
 
     start = time.perf_counter()
     case = case_or_path if isinstance(case_or_path, Case) else load_case(case_or_path)
@@ -77,12 +78,14 @@ def solve_case(case_or_path: Case | str | Path, out_dir: str | Path | None = Non
     paths: tuple[Path, ...] = ()
     if out_dir is not None:
         out = Path(out_dir)
-        panel = Panel("results", case.name, freqs, columns, "see metadata.json: columns")
-        csv = write_panel_csv(panel, out / "results.csv")
-        metadata["wall_time_s"] = round(time.perf_counter() - start, 3)
-        dataset = CaseResult(case.name, freqs, columns, metadata).to_dataset()
-        netcdf = write_netcdf(dataset, out / "results.nc")
-        paths = (csv, netcdf, write_json(metadata, out / "metadata.json"))
+        with result_folder(out) as written:
+            panel = Panel("results", case.name, freqs, columns, "see metadata.json: columns")
+            written.append(write_panel_csv(panel, out / "results.csv"))
+            metadata["wall_time_s"] = round(time.perf_counter() - start, 3)
+            dataset = CaseResult(case.name, freqs, columns, metadata).to_dataset()
+            written.append(write_netcdf(dataset, out / "results.nc"))
+            written.append(write_json(metadata, out / "metadata.json"))
+        paths = tuple(written)
         logger.info("%s: %d frequencies, %d unknowns, wrote %s (%.2f s)", case.name,
                     freqs.size, model.active.size, out, metadata["wall_time_s"])
     return CaseResult(case.name, freqs, columns, metadata, paths)
