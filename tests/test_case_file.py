@@ -372,9 +372,16 @@ def test_normal_velocity_on_the_wet_surface_of_a_structure_is_refused(folder):
      r"structural element"),
     ('control_inside = ["shell", "fluid_inner"]', 'control_inside = ["shell"]',
      r"^outputs\.control_surface: .*'control_surface'.* do not separate"),
+    ("hydrophone = [0.0, 0.0, 0.18]", "hydrophone = [0.0, 0.0, 5.0]",
+     r"^outputs\.points\.hydrophone = \[0\.0, 0\.0, 5\.0\] is not allowed: the point lies "
+     r"outside the fluid mesh"),
+    ("hydrophone = [0.0, 0.0, 0.18]", "hydrophone = [0.0, 0.25, 0.0]",
+     r"^outputs\.points\.hydrophone = \[0\.0, 0\.25, 0\.0\] is not allowed: the point "
+     r"lies in the PML"),
 ])
 def test_case_that_does_not_fit_its_mesh_is_refused_before_assembly(folder, old, new, match):
-    """Checks that need the mesh itself (radii, facets), made before anything is assembled."""
+    """Checks that need the mesh itself (radii, facets), made before anything is assembled
+    (the field points: once the fluid is, before the sweep)."""
     assert old in BASE, old
     with pytest.raises(CaseError, match=match):
         solve_case(_write(folder, BASE.replace(old, new, 1), "bad.toml"))

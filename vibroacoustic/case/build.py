@@ -65,6 +65,8 @@ class CaseOutputs:
         spec = case.outputs
         self.points = (np.array([spec.points[k] for k in spec.points]).T if spec.points
                        else None)
+        if self.points is not None and parts.acoustic is not None:
+            _check_points(parts.acoustic, spec.points, self.points)
         structure = parts.structure  # there are response surfaces only with a structure
         self.responses = ({} if structure is None else
                           {s: SurfaceAcceleration(mesh, structure.facets(s))
@@ -310,6 +312,25 @@ def _dofs(parts: ModelParts) -> np.ndarray:
         return parts.structure.dofs
     assert parts.acoustic is not None  # _assemble built one of them
     return parts.acoustic.dofs
+
+
+def _check_points(acoustic: Any, labels: Any, points: np.ndarray) -> None:
+    """Each field point lies in the fluid, not outside the mesh or in the PML (where the
+    field is the layer's, not a physical one): :class:`CaseError` naming the first that
+    does not."""
+    from ..post import locate_points
+
+    cells = locate_points(acoustic, points)
+    layer = set(np.asarray(getattr(acoustic, "pml_elements", ()), dtype=np.int64).tolist())
+    for label, cell, xyz in zip(labels, cells, points.T):
+        where = [round(float(c), 6) for c in xyz]
+        if cell < 0:
+            raise CaseError(f"outputs.points.{label} = {where} is not allowed: the point lies "
+                            "outside the fluid mesh")
+        if int(cell) in layer:
+            raise CaseError(f"outputs.points.{label} = {where} is not allowed: the point lies "
+                            "in the PML, where the field is not physical; put it inside the "
+                            "fluid/PML interface")
 
 
 def build_model(case: Case, start: float | None = None) -> CaseModel:

@@ -8,6 +8,7 @@ from .field import (
     WATER_PRESSURE_REFERENCE,
     far_field_pattern,
     kirchhoff_pressure,
+    locate_points,
     pressure_at,
     sound_pressure_level_db,
 )
@@ -38,6 +39,7 @@ __all__ = [
     "dipole_power",
     "far_field_pattern",
     "kirchhoff_pressure",
+    "locate_points",
     "low_frequency_power",
     "monopole_power",
     "outgoing_amplitudes",

@@ -30,6 +30,7 @@ from ..system.acoustic import AcousticModel, robust_mapping
 from .power import normal_derivative
 
 __all__ = [
+    "locate_points",
     "pressure_at",
     "kirchhoff_pressure",
     "far_field_pattern",
@@ -60,6 +61,20 @@ def pressure_at(model: AcousticModel, p: np.ndarray, points: ArrayLike) -> np.nd
         raise ValueError(f"pressure numbering {model.n_dofs} != whole-mesh "
                          f"P{model.element_order} {basis.N}")
     return np.asarray(basis.probes(pts) @ np.asarray(p)[:basis.N])
+
+
+def locate_points(model: AcousticModel, points: ArrayLike) -> np.ndarray:
+    """The element of ``model.mesh`` that holds each of ``points`` (3, n), ``-1`` for a
+    point outside the mesh (located with the mapping :func:`pressure_at` uses)."""
+    pts = np.asarray(points, dtype=float).reshape(3, -1)
+    finder = model.mesh.element_finder(mapping=robust_mapping(model.mesh, strict=False))
+    cells = np.full(pts.shape[1], -1, dtype=np.int64)
+    for i in range(pts.shape[1]):
+        try:
+            cells[i] = int(np.asarray(finder(*pts[:, i:i + 1])).ravel()[0])
+        except ValueError:  # scikit-fem: "Point is outside of the mesh."
+            pass
+    return cells
 
 
 def _surface_data(model: AcousticModel, p: np.ndarray, boundary: str):
