@@ -322,6 +322,9 @@ BASE = (EXAMPLES / "shell_in_water.toml").read_text()
      r"^frequencies\.values_hz\[1\]=-5\.0 is not allowed"),
     ("values_hz = [100.0, 1000.0, 2000.0]", "start_hz = 100.0\nstop_hz = 10.0\ncount = 3",
      r"^frequencies\.stop_hz=10\.0 is not allowed"),
+    ("values_hz = [100.0, 1000.0, 2000.0]",
+     "start_hz = 100.0\nstop_hz = 200.0\ncount = 1000000000000",
+     r"^frequencies\.count=1000000000000 is not allowed: must be an integer <= 100000"),
     ("[frequencies]\nvalues_hz = [100.0, 1000.0, 2000.0]", "",
      r"^frequencies: required section \[frequencies\] is missing"),
     ('kind = "water" ', 'kind = "oil" ', r"^medium\.kind='oil' is not allowed: must be one "

@@ -14,8 +14,13 @@ import numpy as np
 
 from geometry._validate import fail, in_interval, non_negative, positive, real_number
 
-__all__ = ["real_number", "positive", "non_negative", "in_interval", "positive_array",
-           "registered_names"]
+__all__ = ["MAX_FREQUENCIES", "real_number", "positive", "non_negative", "in_interval",
+           "positive_array", "registered_names"]
+
+#: Most frequencies a grid given by a count may have (the command's ``--freq-count``, a
+#: case file's ``frequencies.count``): 1 Hz steps over 100 kHz, far beyond any sweep here,
+#: and refused before anything is allocated.
+MAX_FREQUENCIES = 100_000
 
 
 def positive_array(name: str, values: object) -> np.ndarray:

@@ -150,9 +150,9 @@ def _frequency_option(args: argparse.Namespace):
     high = check.positive("freq_max", args.freq_max)
     if low >= high:
         raise ValueError(f"freq_min={low!r} is not allowed: must be below freq_max={high!r}")
-    if args.freq_count < 1 or args.freq_count > 100_000:
+    if args.freq_count < 1 or args.freq_count > check.MAX_FREQUENCIES:
         raise ValueError(f"freq_count={args.freq_count!r} is not allowed: must be in "
-                         "[1, 100000]")
+                         f"[1, {check.MAX_FREQUENCIES}]")
     return np.linspace(low, high, args.freq_count)
 
 

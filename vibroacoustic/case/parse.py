@@ -63,7 +63,7 @@ def _frequencies(table: dict[str, Any]) -> tuple[float, ...]:
         raise CaseError("frequencies: give values_hz = [...] or start_hz, stop_hz and count")
     start = read.number(table, "start_hz", path)
     stop = read.number(table, "stop_hz", path)
-    count = read.integer(table, "count", path)
+    count = read.integer(table, "count", path, maximum=check.MAX_FREQUENCIES)
     spacing = read.string(table, "spacing", path, ("linear", "log"), default="linear")
     if stop < start or (stop == start and count > 1):
         raise CaseError(f"frequencies.stop_hz={stop!r} is not allowed: must exceed "

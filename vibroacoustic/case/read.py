@@ -88,8 +88,8 @@ def number(table: Mapping[str, Any], key: str, path: str, rule: str = "positive"
 
 
 def integer(table: Mapping[str, Any], key: str, path: str, allowed: Sequence[int] | None = None,
-            minimum: int = 1, default: Any = REQUIRED) -> Any:
-    """An integer (not a boolean) >= ``minimum``, one of ``allowed`` if given."""
+            minimum: int = 1, default: Any = REQUIRED, maximum: int | None = None) -> Any:
+    """An integer (not a boolean) in ``[minimum, maximum]``, one of ``allowed`` if given."""
     full, value, found = _lookup(table, key, path, default)
     if not found:
         return value
@@ -99,6 +99,8 @@ def integer(table: Mapping[str, Any], key: str, path: str, allowed: Sequence[int
         raise CaseError(f"{full}={value!r} is not allowed: must be one of {list(allowed)}")
     if value < minimum:
         raise CaseError(f"{full}={value!r} is not allowed: must be an integer >= {minimum}")
+    if maximum is not None and value > maximum:
+        raise CaseError(f"{full}={value!r} is not allowed: must be an integer <= {maximum}")
     return value
 
 
