@@ -354,6 +354,16 @@ def test_bad_case_files_are_refused_naming_the_key(folder, old, new, match):
         load_case(path)
 
 
+def test_a_case_changed_in_python_is_checked_again(folder):
+    """Frequencies set on a Case in Python, past the file's checks: refused by name before
+    anything is built."""
+    case = load_case(_write(folder, BASE, "good.toml"))
+    for bad, text in (((-5.0,), r"frequencies_hz\[0\]=-5\.0"),
+                      ((100.0, float("nan")), r"frequencies_hz\[1\]=nan")):
+        with pytest.raises(ValueError, match=text + " is not allowed"):
+            solve_case(dataclasses.replace(case, frequencies_hz=bad))
+
+
 def test_normal_velocity_on_the_wet_surface_of_a_structure_is_refused(folder):
     text = BASE.replace("[loads.shell_inner]", "[loads.wet_surface]").replace(
         "pressure_pa = 1.0 ", "normal_velocity_ms = 1.0 ")

@@ -116,6 +116,11 @@ def test_bad_backend_and_rhs():
     lu = factorize(sp.eye(3), backend="superlu")
     with pytest.raises(ValueError, match=r"rhs.shape=\(4,\) is not allowed: must be \(3,\)"):
         lu.solve(np.ones(4))
+    with pytest.raises(ValueError, match=r"rhs\[1\]=nan is not allowed: every entry must be "
+                                         r"finite"):
+        lu.solve(np.array([1.0, np.nan, 0.0]))
+    with pytest.raises(ValueError, match=r"rhs\[2\]=\[0\.0, inf\] is not allowed"):
+        lu.solve(np.array([[1.0, 0.0], [0.0, 0.0], [0.0, np.inf]]))
 
 
 @pytest.mark.parametrize("backend", BACKENDS)

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import _validate as check
 from ..physics.box_pml import BoxPMLProfile
 from .build import CaseModel, build_model
 from .parse import load_case
@@ -63,8 +64,9 @@ def solve_case(case_or_path: Case | str | Path, out_dir: str | Path | None = Non
 
     start = time.perf_counter()
     case = case_or_path if isinstance(case_or_path, Case) else load_case(case_or_path)
+    # a Case built or changed in Python has not been through the file's checks
+    freqs = check.positive_array("frequencies_hz", case.frequencies_hz)
     model = build_model(case, start)
-    freqs = np.asarray(case.frequencies_hz, dtype=float)
     columns, solver_meta = _sweep(model, freqs)
     if "sound_power_w" in columns:
         for freq, power in zip(freqs, columns["sound_power_w"]):

@@ -174,6 +174,10 @@ class Factorization(ABC):
                 f"rhs.shape={b.shape} is not allowed: must be ({self.shape[0]},) or "
                 f"({self.shape[0]}, k)"
             )
+        if not np.isfinite(b).all():
+            row = int(np.flatnonzero((~np.isfinite(b)).reshape(b.shape[0], -1).any(axis=1))[0])
+            raise ValueError(f"rhs[{row}]={b[row].tolist()!r} is not allowed: every entry must be "
+                             "finite (a NaN or infinite load gives a NaN solution)")
         dtype = np.result_type(self.dtype, b.dtype, np.float64)
         start = time.perf_counter()
         x = self._solve(b.astype(dtype, copy=False))
