@@ -123,6 +123,25 @@ def test_missing_key_raises_key_error(tmp_path):
         CheckpointStore(tmp_path, FP_A).load("chunk-9")
 
 
+def test_a_damaged_result_is_moved_aside_by_get(tmp_path, caplog):
+    """``get``: the result when it reads, ``None`` when absent, and for a damaged file
+    (truncated) ``None`` with a warning naming it, the file kept as ``.<key>.npz.corrupt``
+    and no longer listed; the task's next ``save`` stores it again."""
+    store = CheckpointStore(tmp_path, FP_A)
+    store.save("chunk-1", {"x": np.arange(3.0)})
+    assert np.array_equal(store.get("chunk-1")["x"], np.arange(3.0))
+    assert store.get("chunk-2") is None
+    path = tmp_path / "results" / "chunk-1.npz"
+    path.write_bytes(path.read_bytes()[:40])
+    with caplog.at_level("WARNING", logger="vibroacoustic.checkpoint"):
+        assert store.get("chunk-1") is None
+    assert f"checkpoint file {path} cannot be read" in caplog.text
+    assert (tmp_path / "results" / ".chunk-1.npz.corrupt").exists()
+    assert store.keys() == [] and not store.done("chunk-1")
+    store.save("chunk-1", {"x": np.ones(2)})
+    assert np.array_equal(store.get("chunk-1")["x"], np.ones(2))
+
+
 def test_other_fingerprint_refuses_then_overwrite_discards(tmp_path):
     store = CheckpointStore(tmp_path, FP_A, info={"n_frequencies": 3})
     store.save("k", {"v": np.ones(1)})

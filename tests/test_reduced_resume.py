@@ -125,6 +125,26 @@ def test_a_finished_sweep_is_read_back_without_factorising(tmp_path, uninterrupt
     _same(again, uninterrupted)
 
 
+@pytest.mark.parametrize("damage", ["truncated", "garbled"])
+def test_a_damaged_state_is_moved_aside_and_recomputed(tmp_path, uninterrupted, damage,
+                                                       caplog):
+    """A state file cut short or overwritten with other bytes (after it was written whole):
+    the re-run warns naming it, keeps it as ``.state.npz.corrupt`` and sweeps from the
+    start, to the same bits."""
+    reduced_sweep(_chain(), _force(), FREQS, checkpoint=tmp_path, **OPTIONS)
+    state = tmp_path / "results" / "state.npz"
+    data = state.read_bytes()
+    state.write_bytes(data[:len(data) // 2] if damage == "truncated"
+                      else bytes(len(data)))
+    with caplog.at_level("WARNING", logger="vibroacoustic.checkpoint"):
+        again = reduced_sweep(_chain(), _force(), FREQS, checkpoint=tmp_path, **OPTIONS)
+    assert f"checkpoint file {state} cannot be read" in caplog.text
+    assert (tmp_path / "results" / ".state.npz.corrupt").exists()
+    assert again.metadata["resumed_from_point"] == 0
+    _same(again, uninterrupted)
+    assert state.exists()  # the recomputed state
+
+
 @pytest.mark.parametrize("change", [dict(tol=2e-3), dict(n_moments=7),
                                     dict(frequencies_hz=FREQS[:-1]), dict(seed=1)])
 def test_a_folder_of_other_inputs_is_refused(tmp_path, change):

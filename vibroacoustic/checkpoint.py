@@ -7,7 +7,9 @@ A :class:`CheckpointStore` is a folder::
 
 Every file is written to a temporary name beside its final one and renamed onto it
 (:func:`vibroacoustic.results.atomic_write`), so a run killed at any moment leaves either
-the whole result of a task or none of it.
+the whole result of a task or none of it. A result file damaged afterwards (a disk fault,
+a copy cut short) is moved aside when it is read (:meth:`CheckpointStore.get`) and its
+task runs again.
 
 The *fingerprint* is a SHA-256 of everything that decides the results (operator data,
 right-hand side, frequencies, parameters; :func:`fingerprint`, defined in
@@ -30,6 +32,7 @@ import logging
 import os
 import re
 import shutil
+import zipfile
 from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
@@ -266,6 +269,29 @@ class CheckpointStore:
                 out[name] = arr[()] if name in scalars else arr
         out.update(meta["values"])
         return out
+
+    def get(self, key: str) -> dict[str, Any] | None:
+        """The result stored under ``key``, or ``None`` if there is none or its file
+        cannot be read.
+
+        A file that cannot be read (truncated, garbled, not an ``.npz`` of this store) is
+        moved aside to ``results/.<key>.npz.corrupt`` (replacing an earlier one), with a
+        warning that names it and why, so that the task runs again and the run goes on. A
+        file of another fingerprint still raises :class:`CheckpointMismatchError`.
+        """
+        path = self._path(key)
+        if not path.exists():
+            return None
+        try:
+            return self.load(key)
+        except CheckpointMismatchError:
+            raise
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as err:
+            aside = path.with_name(f".{path.name}.corrupt")
+            os.replace(path, aside)
+            logger.warning("checkpoint file %s cannot be read (%s: %s): moved to %s, its "
+                           "task runs again", path, type(err).__name__, err, aside.name)
+            return None
 
     def load_many(self, keys: Iterable[str]) -> list[dict[str, Any]]:
         """:meth:`load` for each of ``keys``, in order."""

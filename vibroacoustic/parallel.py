@@ -333,8 +333,8 @@ def run_tasks(
     if checkpoint is not None:
         stored = set(checkpoint.keys())
         for i in [i for i in pending if task_keys[i] in stored]:
-            results[i] = checkpoint.load(task_keys[i])
-        pending = [i for i in pending if task_keys[i] not in stored]
+            results[i] = checkpoint.get(task_keys[i])  # None: unreadable, moved aside
+        pending = [i for i in pending if task_keys[i] not in stored or results[i] is None]
     n_resumed = n_tasks - len(pending)
     if n_resumed:
         logger.info("%d of %d tasks loaded from checkpoint %s", n_resumed, n_tasks,

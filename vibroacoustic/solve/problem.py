@@ -17,7 +17,6 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .. import _validate as check
 from ..checkpoint import CheckpointStore
 from ..system import AffineLoad
 from ..system.affine import AffineOperator
@@ -313,8 +312,9 @@ def _in_process(function: Callable[[Any], Any], tasks: Sequence[Any], *, keys: S
     n_stored = 0
     for key, task in tqdm(list(zip(keys, tasks)), desc="tasks", unit="task",
                           disable=not progress, leave=False):
-        if checkpoint is not None and checkpoint.done(key):
-            results.append(checkpoint.load(key))
+        stored = None if checkpoint is None else checkpoint.get(key)
+        if stored is not None:
+            results.append(stored)
             n_stored += 1
             continue
         result = function(task)

@@ -291,8 +291,8 @@ def reduced_sweep(operator: AffineOperator, rhs: np.ndarray,
                            "moment_times": [], "solves": 0, "added": 0, "solver_meta": {},
                            "elapsed_s": 0.0}
     resumed = 0
-    if store is not None and store.done("state"):
-        state = store.load("state")
+    state = None if store is None else store.get("state")
+    if store is not None and state is not None:
         projection.restore(state)
         log = {k: state[k] for k in log}
         resumed = len(log["points"])
