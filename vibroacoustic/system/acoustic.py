@@ -269,7 +269,7 @@ class AcousticModel:
         nodal_rho = np.linalg.norm(p1.doflocs - self.centre[:, None], axis=0)
         rho = p1.interpolate(nodal_rho)  # continuous, linear in each reference element
         x = np.asarray(p2.global_coordinates()) - self.centre[:, None, None]
-        w = pml.map_weights(x, np.asarray(rho.value), np.asarray(rho.grad))
+        w = pml.map_weights(x, np.asarray(rho), np.asarray(rho.grad))
         interp = StretchInterpolant.fit(float(w.q.min(initial=0.0)), float(w.q.max(initial=0.0)),
                                         float(pml.frequency_shift or 0.0), pml.stretch_scale,
                                         pml.stretch_tolerance)

@@ -148,7 +148,7 @@ def _scalar_fields(basis: Basis, sel: np.ndarray) -> tuple[np.ndarray, np.ndarra
     """Scalar P2 values ``(E, 10, Q)`` and gradients ``(E, 30, Q)`` (row ``3 a + k``)."""
     # Vector function 3a holds phi_a in component 0 (scikit-fem's ElementVector numbering).
     fields = [basis.basis[_DIM * a][0] for a in range(_N_SCALAR)]
-    phi = np.stack([f.value[0][sel] for f in fields], axis=1)
+    phi = np.stack([np.asarray(f)[0][sel] for f in fields], axis=1)
     grad = np.stack([f.grad[0][:, sel] for f in fields], axis=0)  # (a, k, E, Q)
     grad = np.ascontiguousarray(grad.transpose(2, 0, 1, 3))
     return phi, grad.reshape(sel.size, _N_SCALAR * _DIM, -1)
@@ -230,7 +230,7 @@ def assemble_subdomain_matrices(basis: Basis, groups: Mapping[str, np.ndarray],
                 continue
             assert pressure_basis is not None  # is_mixed: checked above
             fields = pressure_basis.basis
-            psi = np.stack([f[0].value[psel[part]] for f in fields], axis=1)
+            psi = np.stack([np.asarray(f[0])[psel[part]] for f in fields], axis=1)
             wpsi = psi * dx[:, None, :]
             coupling[part] = np.matmul(wpsi, grad.transpose(0, 2, 1))
             pmass[part] = np.matmul(wpsi, psi.transpose(0, 2, 1))
