@@ -340,6 +340,8 @@ def test_available_memory_is_positive():
     ({"drives": ()}, "drives=()"),
     ({"drives": ("x", "ry")}, "drive='ry'"),
     ({"surface_average": "max"}, "surface_average='max'"),
+    ({"pml_absorption": 8.0}, "pml_absorption=8.0 is not allowed with medium='vacuum'"),
+    ({"pml_sublayers": 4}, "pml_sublayers=4 is not allowed with medium='vacuum'"),
 ])
 def test_bad_construction_is_refused(kwargs, match):
     with pytest.raises(ValueError, match=match.replace("(", r"\(").replace(")", r"\)")):

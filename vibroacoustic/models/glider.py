@@ -238,8 +238,12 @@ class GliderSweep:
         fluid_material = MEDIA[medium]
         self.fluid_domain: FluidDomain | None
         if fluid_material is None:
-            if fluid_domain is not None:
-                raise ValueError("fluid_domain is not allowed with medium='vacuum'")
+            for name, value, unset in (("fluid_domain", fluid_domain, None),
+                                       ("pml_absorption", pml_absorption, 4.0),
+                                       ("pml_sublayers", pml_sublayers, None)):
+                if value != unset:  # options of the fluid: in vacuo they would do nothing
+                    raise ValueError(f"{name}={value!r} is not allowed with "
+                                     "medium='vacuum': there is no fluid")
             self.fluid_domain = None
         else:
             self.fluid_domain = (FluidDomain(material=fluid_material) if fluid_domain is None
