@@ -183,6 +183,21 @@ def test_metadata_names_the_run(vacuum):
 
 # --- in water --------------------------------------------------------------------------
 
+def test_configurations_share_the_fluid_terms(water):
+    """The three configurations' operators differ in the rings' terms only: every fluid
+    term (the PML's sigma-weighted ones, here all but ``1`` and ``-omega^2``, which also
+    hold the structure) is one restricted matrix shared by all three, not three copies."""
+    sweep = water[0]
+    ops = [sweep.operators[c] for c in CONFIGURATIONS]
+    fluid = [c for c, _ in sweep.acoustic.terms if c.name not in ("1", "-omega^2")]
+    assert fluid
+    for coef in fluid:
+        first = ops[0].matrices[ops[0].coefficients.index(coef)]
+        for op in ops[1:]:
+            other = op.matrices[op.coefficients.index(coef)]
+            assert np.shares_memory(first.data, other.data), coef.name
+
+
 def test_water_adds_mass_at_low_frequency(vacuum, water):
     """At 50 Hz the unisolated glider in water accelerates less than in vacuo: the water
     it drags adds ``m_a = F/a_water - F/a_vacuum`` (in vacuo the 10 Hz value, which is the

@@ -282,12 +282,17 @@ class GliderSweep:
             self._build_fluid(pml_absorption, pml_sublayers)
         self.active = self.coupled.dofs if self.coupled is not None else self.structure.dofs
         model = self.coupled if self.coupled is not None else self.structure
-        # Each configuration's operator re-uses every assembled matrix: only the ring
-        # materials' scalars differ.
+        # The configurations differ only in the rings' materials: their operators share
+        # every other term's matrix (the fluid's, restricted to the active unknowns once).
+        shared: dict = {}
+        fluid_blocks: dict = {}
         self.operators: dict[str, AffineOperator] = {
-            name: model.operator(self.materials[name]).submatrix(self.active, self.active)
+            name: (model.operator(self.materials[name]) if self.coupled is None else
+                   self.coupled.operator(self.materials[name], fluid_blocks)
+                   ).submatrix(self.active, self.active, shared)
             for name in self.configurations
         }
+        del shared, fluid_blocks  # the originals: only the restrictions are kept
         columns = [drive_load(self.structure, names.DRIVE, d) for d in self.drives]
         if self.coupled is not None:
             columns = [self.coupled.structural_load(c) for c in columns]

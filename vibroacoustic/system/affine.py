@@ -143,11 +143,30 @@ class AffineOperator:
         return sp.csr_matrix((data, self._pattern.indices, self._pattern.indptr),
                              shape=self.shape)
 
-    def submatrix(self, rows: np.ndarray, cols: np.ndarray) -> AffineOperator:
-        """The operator restricted to ``rows`` x ``cols`` (e.g. free DOFs), term by term."""
+    def submatrix(self, rows: np.ndarray, cols: np.ndarray,
+                  shared: dict[tuple[int, ...], tuple[sp.csr_matrix, sp.csr_matrix]]
+                  | None = None) -> AffineOperator:
+        """The operator restricted to ``rows`` x ``cols`` (e.g. free DOFs), term by term.
+
+        ``shared``, a dict kept by the caller across calls (and dropped after them), makes
+        operators built from the same assembled matrices share their restrictions: a
+        term whose stored arrays were restricted to the same rows and columns before is
+        reused, not copied (e.g. the fluid's terms, the same in every isolation
+        configuration of the glider).
+        """
         rows, cols = np.asarray(rows), np.asarray(cols)
-        return AffineOperator([(c, _select(m, rows, cols)) for c, m in zip(self.coefficients,
-                                                                           self.matrices)])
+
+        def restricted(matrix: sp.csr_matrix) -> sp.csr_matrix:
+            if shared is None:
+                return _select(matrix, rows, cols)
+            key = (matrix.data.ctypes.data, matrix.indices.ctypes.data, matrix.nnz,
+                   *matrix.shape, rows.ctypes.data, rows.size, cols.ctypes.data, cols.size)
+            if key not in shared:  # the entry keeps the arrays alive: no address reused
+                shared[key] = (matrix, _select(matrix, rows, cols))
+            return shared[key][1]
+
+        return AffineOperator([(c, restricted(m)) for c, m in zip(self.coefficients,
+                                                                  self.matrices)])
 
     def scaled(self, rows: np.ndarray, cols: np.ndarray) -> AffineOperator:
         """``diag(rows) A(omega) diag(cols)``, term by term."""

@@ -139,12 +139,16 @@ class CoupledModel:
                 "Kas": self.coupling,
                 "Mas": -self.acoustic.fluid.density * self.coupling.T.tocsr()}
 
-    def operator(self, materials: Mapping[str, SolidMaterial] | None = None
+    def operator(self, materials: Mapping[str, SolidMaterial] | None = None,
+                 fluid_blocks: dict[Coefficient, sp.csr_matrix] | None = None
                  ) -> AffineOperator:
         """``A(omega)`` over ``[u; p]``, unsymmetric as in Eq. (21); ``materials`` as in
         :meth:`blocks`. Every term of :meth:`StructuralModel.operator` is embedded (the
         ``g(omega)`` and ``1/g(omega)`` terms of viscoelastic solids included); ``K_as``
-        joins the ``1`` term and ``M_as`` the ``-omega^2`` term."""
+        joins the ``1`` term and ``M_as`` the ``-omega^2`` term. ``fluid_blocks``, a dict
+        the caller keeps across calls, holds the fluid's terms embedded in ``[u; p]`` (one
+        matrix per coefficient) once, so that the operators of several ``materials``
+        share them (with :meth:`AffineOperator.submatrix`'s ``shared``)."""
         structural = self.structure.operator(materials)
         kas = sp.csr_matrix(self.coupling.shape) if self.one_way else self.coupling
         mas = -self.acoustic.fluid.density * self.coupling.T.tocsr()
@@ -169,9 +173,18 @@ class CoupledModel:
                 add(MINUS_OMEGA_SQUARED, sp.bmat([[mat, zup], [mas, zp]]))
             else:
                 add(coef, sp.bmat([[mat, zup], [zpu, zp]]))
-        for coef, mat in self.acoustic.terms:
-            add(coef, sp.bmat([[zu, zup], [zpu, mat]]))
-        return AffineOperator([(c, sum(merged[c]).tocsr()) for c in order])
+        blocks = {} if fluid_blocks is None else fluid_blocks
+        if not blocks:  # the fluid's terms, one embedded matrix per coefficient
+            fluid: dict[Coefficient, list[sp.spmatrix]] = {}
+            for coef, mat in self.acoustic.terms:
+                fluid.setdefault(coef, []).append(mat)
+            blocks.update({coef: sp.bmat([[zu, zup], [zpu, sum(mats[1:], mats[0])]]).tocsr()
+                           for coef, mats in fluid.items()})
+        for coef, mat in blocks.items():
+            add(coef, mat)
+        # a term of one matrix is that matrix (a shared fluid block stays shared)
+        return AffineOperator([(c, merged[c][0] if len(merged[c]) == 1
+                                else sum(merged[c]).tocsr()) for c in order])
 
     def split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(u, p)`` parts of a joint vector."""
