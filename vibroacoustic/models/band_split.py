@@ -1,4 +1,4 @@
-"""One glider sweep over the whole band from two fluid models: a sphere below, a box above.
+"""One glider sweep over the whole band from several fluid models: a sphere below, boxes above.
 
 A light fluid is the hard case of the exterior problem: air's wavelength at 2 kHz (0.17 m)
 needs small elements, and the glider's enclosing sphere (about 5 m^3 of fluid and PML)
