@@ -233,24 +233,18 @@ class GliderGeometry:
 
         if self.hull_thickness >= self.hull_radius - MIN_PART_SIZE:
             raise fail("hull_thickness", f"must be < hull_radius={self.hull_radius} m")
-        if self.battery_radius < MIN_PART_SIZE:
+        stack = (self.hull_thickness + self.ring2_thickness + self.battery_sleeve_thickness
+                 + self.ring1_thickness + MIN_PART_SIZE)
+        # the radial stack, every part named (it also keeps the battery, its bore and
+        # the power module at least MIN_PART_SIZE in radius)
+        if self.hull_radius < stack:
             raise fail(
-                "ring2_thickness",
-                f"ring 2 is thicker than the gap it fills: hull inner radius "
-                f"{self.hull_inner_radius:.4g} m leaves a battery radius of "
-                f"{self.battery_radius:.4g} m (must be >= {MIN_PART_SIZE} m)",
-            )
-        if self.battery_bore_radius < MIN_PART_SIZE:
-            raise fail(
-                "battery_sleeve_thickness",
-                f"must be < battery radius {self.battery_radius:.4g} m - {MIN_PART_SIZE} m",
-            )
-        if self.power_module_radius < MIN_PART_SIZE:
-            raise fail(
-                "ring1_thickness",
-                f"ring 1 is thicker than the gap it fills: the battery sleeve's bore radius "
-                f"{self.battery_bore_radius:.4g} m leaves a power module radius of "
-                f"{self.power_module_radius:.4g} m (must be >= {MIN_PART_SIZE} m)",
+                "hull_radius",
+                f"the internals do not fit: hull_thickness {self.hull_thickness:.4g} + "
+                f"ring2_thickness {self.ring2_thickness:.4g} + battery_sleeve_thickness "
+                f"{self.battery_sleeve_thickness:.4g} + ring1_thickness "
+                f"{self.ring1_thickness:.4g} + the smallest power module radius "
+                f"{MIN_PART_SIZE:.4g} need >= {stack:.4g} m",
             )
         if self.ring1_width >= self.power_module_length:
             raise fail(

@@ -194,6 +194,7 @@ def test_drive_and_wing_front_locations(vacuo):
     "kwargs,name",
     [
         (dict(hull_radius=-0.1), "hull_radius"),
+        (dict(hull_radius=0.03), "hull_radius=0.03 is not allowed: the internals do not fit"),
         (dict(hull_thickness=0.0), "hull_thickness"),
         (dict(ring1_thickness=0.2), "ring1_thickness"),
         (dict(ring2_thickness=0.2), "ring2_thickness"),
