@@ -70,4 +70,22 @@ __all__ = [
     "cached_glider_mesh",
     "cached_ring_mesh",
     "mesh_cache_key",
+    "HullError",
+    "HullProperties",
+    "load_hull",
+    "check_hull",
+    "hull_properties",
+    "build_hull_mesh",
 ]
+
+#: The hull functions, imported on first use (``geometry.hull`` imports trimesh).
+_HULL_NAMES = ("HullError", "HullProperties", "load_hull", "check_hull", "hull_properties",
+               "build_hull_mesh")
+
+
+def __getattr__(name: str) -> object:
+    if name in _HULL_NAMES:
+        from . import hull
+
+        return getattr(hull, name)
+    raise AttributeError(f"module 'geometry' has no attribute {name!r}")

@@ -115,3 +115,16 @@ def test_bad_units():
     """Unknown units name the parameter."""
     with pytest.raises(ValueError, match="units"):
         load_hull("x.stl", units="furlong")
+
+
+def test_the_hull_functions_are_exported_by_the_package():
+    """``from geometry import load_hull`` (imported on first use: trimesh is not loaded by
+    ``import geometry``)."""
+    import geometry
+    from geometry import hull
+
+    for name in ("HullError", "HullProperties", "load_hull", "check_hull", "hull_properties",
+                 "build_hull_mesh"):
+        assert getattr(geometry, name) is getattr(hull, name) and name in geometry.__all__
+    with pytest.raises(AttributeError, match="no attribute 'load_hul'"):
+        geometry.load_hul
