@@ -80,12 +80,23 @@ class HullProperties:
     extents: tuple[float, float, float]
 
 
-def self_intersections(mesh: trimesh.Trimesh, max_pairs: int = 5_000_000) -> int:
+#: Candidate pairs tested at a time by :func:`self_intersections` (bounds its memory).
+PAIR_CHUNK = 1_000_000
+
+
+def self_intersections(mesh: trimesh.Trimesh, max_pairs: int = 50_000_000) -> int:
     """Number of pairs of non-adjacent triangles that cross each other.
 
     Candidate pairs come from a k-d tree on the triangle centroids; each pair is tested
-    edge-against-triangle (Moller-Trumbore) both ways. Triangles sharing a vertex are
-    skipped (they meet by construction).
+    edge-against-triangle (Moller-Trumbore) both ways, :data:`PAIR_CHUNK` pairs at a time.
+    Triangles sharing a vertex are skipped (they meet by construction).
+
+    Raises
+    ------
+    HullError
+        With more than ``max_pairs`` candidate pairs (a surface of a few very long
+        triangles among small ones): the check would take too long, and a body that may
+        cross itself is not meshed; remeshing the surface evens the triangles.
     """
     tri = np.asarray(mesh.triangles)
     faces = np.asarray(mesh.faces)
@@ -95,17 +106,19 @@ def self_intersections(mesh: trimesh.Trimesh, max_pairs: int = 5_000_000) -> int
     reach = np.linalg.norm(tri - centroids[:, None, :], axis=2).max()
     pairs = cKDTree(centroids).query_pairs(2.0 * reach, output_type="ndarray")
     if len(pairs) > max_pairs:
-        logger.warning("self-intersection check skipped: %d candidate pairs", len(pairs))
-        return 0
-    if len(pairs) == 0:
-        return 0
-    fa, fb = faces[pairs[:, 0]], faces[pairs[:, 1]]
-    shared = (fa[:, :, None] == fb[:, None, :]).any(axis=(1, 2))
-    pairs = pairs[~shared]
-    a, b = tri[pairs[:, 0]], tri[pairs[:, 1]]
+        raise HullError(f"surface: {len(pairs)} candidate pairs of triangles for the "
+                        f"self-intersection check, more than max_pairs={max_pairs} (its "
+                        f"longest triangle reaches {reach:.4g} m): remesh the surface into "
+                        "even triangles (build_hull_mesh's remesh_surface=True) first")
     scale = float(np.ptp(mesh.vertices, axis=0).max())
-    hit = _edges_cross(a, b, scale) | _edges_cross(b, a, scale)
-    return int(hit.sum())
+    hits = 0
+    for start in range(0, len(pairs), PAIR_CHUNK):
+        chunk = pairs[start:start + PAIR_CHUNK]
+        fa, fb = faces[chunk[:, 0]], faces[chunk[:, 1]]
+        chunk = chunk[~(fa[:, :, None] == fb[:, None, :]).any(axis=(1, 2))]
+        a, b = tri[chunk[:, 0]], tri[chunk[:, 1]]
+        hits += int((_edges_cross(a, b, scale) | _edges_cross(b, a, scale)).sum())
+    return hits
 
 
 def _edges_cross(a: np.ndarray, b: np.ndarray, scale: float) -> np.ndarray:

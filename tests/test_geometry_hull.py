@@ -91,6 +91,24 @@ def test_self_intersecting_surface_is_refused(tmp_path):
         load_hull(path)
 
 
+def test_self_intersection_check_in_chunks_or_refused(monkeypatch):
+    """The two boxes' crossing found with one candidate pair per chunk (the chunks add
+    up); with fewer candidate pairs allowed than the surface has, refused naming them
+    rather than skipped."""
+    import geometry.hull as hull
+
+    a = trimesh.creation.box((0.5, 0.2, 0.2))
+    b = a.copy()
+    b.apply_translation((0.2, 0.05, 0.05))
+    both = trimesh.util.concatenate([a, b])
+    whole = hull.self_intersections(both)
+    monkeypatch.setattr(hull, "PAIR_CHUNK", 1)
+    assert whole > 0 and hull.self_intersections(both) == whole
+    with pytest.raises(HullError, match=r"candidate pairs of triangles for the "
+                                        r"self-intersection check, more than max_pairs=3"):
+        hull.self_intersections(both, max_pairs=3)
+
+
 def test_stl_round_trip_to_tetrahedra(stl_mm, tmp_path):
     """STL (mm) -> checked surface -> gmsh tetrahedra (boundary triangles kept) ->
     scikit-fem: the tetrahedral volume equals the surface's enclosed volume to 1e-6 and
