@@ -80,6 +80,12 @@ class HullProperties:
     extents: tuple[float, float, float]
 
 
+#: Largest relative difference allowed between the volume the tetrahedra fill and the
+#: volume the surface encloses: remeshing a curved surface at ``mesh_size`` moves its
+#: facets by a fraction of a percent; a body that gmsh meshed only in part is off by far
+#: more (20 % was seen with a badly classified surface).
+VOLUME_TOLERANCE = 0.02
+
 #: Candidate pairs tested at a time by :func:`self_intersections` (bounds its memory).
 PAIR_CHUNK = 1_000_000
 
@@ -141,12 +147,22 @@ def _edges_cross(a: np.ndarray, b: np.ndarray, scale: float) -> np.ndarray:
     return out
 
 
+#: Key of ``mesh.metadata`` under which :func:`check_hull` records the content hash of a
+#: surface it passed, so that a surface checked by :func:`load_hull` and not changed since
+#: is not checked again by :func:`build_hull_mesh` (the self-intersection test dominates).
+_CHECKED = "vibroacoustic_checked_hash"
+
+
 def check_hull(mesh: trimesh.Trimesh, *, source: str = "surface") -> None:
     """Raise :class:`HullError` unless ``mesh`` bounds a solid body.
 
     Checks, in order: non-empty, watertight, consistent winding, outward normals
-    (positive enclosed volume), no self-intersection, plausible size.
+    (positive enclosed volume), no self-intersection, plausible size. A surface that
+    passed is recorded by its content hash in ``mesh.metadata`` and not checked again
+    until it changes.
     """
+    if mesh.metadata.get(_CHECKED) == hash(mesh):
+        return
     if len(mesh.faces) == 0:
         raise HullError(f"{source}: has no triangles")
     if not mesh.is_watertight:
@@ -172,6 +188,7 @@ def check_hull(mesh: trimesh.Trimesh, *, source: str = "surface") -> None:
             f"{source}: largest extent {extent:.4g} m is outside the plausible range "
             f"{lo}..{hi} m for a glider hull; are the units right (units=...)?"
         )
+    mesh.metadata[_CHECKED] = hash(mesh)
 
 
 def load_hull(
@@ -285,8 +302,17 @@ def build_hull_mesh(
             gmsh.option.setNumber("Mesh.MeshSizeMin", 0.1 * mesh_size)
             gmsh.option.setNumber("Mesh.ElementOrder", element_order)
             gmsh.model.mesh.generate(3)
-            if not len(gmsh.model.mesh.getElements(3)[1]):
+            tets = gmsh.model.mesh.getElements(3)[1]
+            if not len(tets):
                 raise GmshError("gmsh produced no tetrahedra for the hull")
+            filled = float(np.sum(gmsh.model.mesh.getElementQualities(
+                np.concatenate(tets), "volume")))
+            if abs(filled - mesh.volume) > VOLUME_TOLERANCE * mesh.volume:
+                raise GmshError(
+                    f"the tetrahedra of the hull fill {filled:.6g} m^3, the surface encloses "
+                    f"{mesh.volume:.6g} m^3 ({100 * (filled / mesh.volume - 1):+.2f} %, more "
+                    f"than {100 * VOLUME_TOLERANCE:g} %): gmsh lost part of the body; try "
+                    "remesh_surface=False, a smaller mesh_size or another feature_angle")
             out = write_msh(path)
     logger.info("hull mesh %s written in %.2f s", out, time.perf_counter() - start)
     return out

@@ -146,3 +146,36 @@ def test_the_hull_functions_are_exported_by_the_package():
         assert getattr(geometry, name) is getattr(hull, name) and name in geometry.__all__
     with pytest.raises(AttributeError, match="no attribute 'load_hul'"):
         geometry.load_hul
+
+
+def test_a_checked_surface_is_not_checked_again_until_it_changes(monkeypatch):
+    """check_hull records the surface it passed; the same surface is not tested again
+    (the self-intersection test is the slow part), a changed one is."""
+    import geometry.hull as hull
+
+    box = trimesh.creation.box((0.5, 0.2, 0.2))
+    calls = []
+    real = hull.self_intersections
+    monkeypatch.setattr(hull, "self_intersections", lambda m: calls.append(1) or real(m))
+    hull.check_hull(box)
+    hull.check_hull(box)
+    assert calls == [1]
+    box.vertices[0] += 0.01  # still closed and outward: checked again
+    hull.check_hull(box)
+    assert calls == [1, 1]
+
+
+def test_tetrahedra_that_miss_part_of_the_body_are_refused(tmp_path, monkeypatch):
+    """The volume the tetrahedra fill is compared with the surface's (a box: the same
+    to round-off); with no difference allowed at all the build is refused, naming both."""
+    import geometry.hull as hull
+    from geometry._gmsh import GmshError
+
+    box = trimesh.creation.box((0.5, 0.2, 0.2))
+    hull.build_hull_mesh(box, tmp_path / "box.msh", mesh_size=0.1, remesh_surface=False)
+    monkeypatch.setattr(hull, "VOLUME_TOLERANCE", -1.0)
+    with pytest.raises(GmshError, match=r"the tetrahedra of the hull fill .* m\^3, the "
+                                        r"surface encloses 0\.02 m\^3"):
+        hull.build_hull_mesh(box, tmp_path / "again.msh", mesh_size=0.1,
+                             remesh_surface=False)
+    assert not (tmp_path / "again.msh").exists()
