@@ -656,8 +656,9 @@ class GliderSweep:
 
 
 def _solver_metadata(chosen: Sequence[str], results: Sequence[SweepResult]) -> dict[str, Any]:
-    """Back-end, options, size and versions of the last configuration's factorisations,
-    and each configuration's factorisation times (s)."""
+    """Back-end, options, size, versions and whether MUMPS kept its factors out of core
+    (``None`` for SuperLU) of the last configuration's (last) factorisation, and each
+    configuration's factorisation times (s)."""
     last = results[-1].metadata["solver"]
     times = {}
     for name, result in zip(chosen, results):
@@ -667,4 +668,4 @@ def _solver_metadata(chosen: Sequence[str], results: Sequence[SweepResult]) -> d
             times[name] = [round(float(t), 4) for t in result.timings["factor_time_s"]]
     return {"backend": last.get("backend"), "options": last.get("options"),
             "n": last.get("n"), "nnz": last.get("nnz"), "factor_time_s": times,
-            "versions": last.get("versions")}
+            "out_of_core": last.get("out_of_core"), "versions": last.get("versions")}

@@ -315,7 +315,7 @@ def reduced_sweep(operator: AffineOperator, rhs: np.ndarray,
             log["factor_times"].append(lu.factor_time_s)
             moments = moment_basis(operator, b, omega_p, lu, n_moments, radius)
             log["solver_meta"] = {k: lu.metadata.get(k) for k in ("backend", "options",
-                                                                   "versions")}
+                                                                   "versions", "out_of_core")}
             del lu
             log["solves"] += moments.solves
             log["moment_times"].append(moments.time_s)
