@@ -3,9 +3,12 @@
 :func:`load_hull` reads the file, scales it to metres and refuses, with a message that
 says what is wrong, a surface that is not closed (watertight), has inconsistent or
 inward-facing normals, intersects itself, or has an implausible size for its stated
-units. :func:`hull_properties` gives volume, mass, centre of gravity and inertia of the
+units. A hollow hull (a pressure hull) is one outer surface with its normals outward and,
+inside it, closed inner surfaces with their normals pointing into the cavities they
+bound. :func:`hull_properties` gives volume, mass, centre of gravity and inertia of the
 solid body (uniform density); :func:`build_hull_mesh` fills it with tetrahedra (groups
-``hull`` and ``wet_surface`` of :mod:`geometry.names`).
+``hull`` and ``wet_surface`` of :mod:`geometry.names`; ``wet_surface`` is the outer
+surface only).
 """
 
 from __future__ import annotations
@@ -231,10 +234,61 @@ def load_hull(
     mesh.apply_scale(UNITS[units])
     if fix_orientation and mesh.is_watertight and mesh.is_winding_consistent and mesh.volume < 0:
         mesh.invert()
-    if len(mesh.split(only_watertight=False)) > 1:
-        raise HullError(f"{path}: holds several disconnected bodies; give one closed hull")
+    _outer_and_cavities(mesh, str(path))
     check_hull(mesh, source=str(path))
     return mesh
+
+
+def _outer_and_cavities(mesh: trimesh.Trimesh, source: str
+                        ) -> tuple[trimesh.Trimesh, list[trimesh.Trimesh]]:
+    """The closed shells of ``mesh``: one outer surface (normals outward) and the inner
+    surfaces of its cavities (normals into the cavity, inside the outer one's bounds).
+
+    Raises
+    ------
+    HullError
+        For several bodies side by side, or a shell that is neither.
+    """
+    shells = list(mesh.split(only_watertight=False))
+    if len(shells) <= 1:  # one body (or none: check_hull says so)
+        return mesh, []
+    shells.sort(key=lambda m: -float(np.ptp(m.vertices, axis=0).prod()))
+    outer, inner = shells[0], shells[1:]
+    lo, hi = outer.bounds
+    for shell in inner:
+        inside = bool(np.all(shell.bounds[0] > lo) and np.all(shell.bounds[1] < hi))
+        if not (inside and shell.is_watertight and shell.volume < 0 < outer.volume):
+            raise HullError(
+                f"{source}: holds {len(shells)} disconnected bodies; give one closed hull, "
+                "or one outer surface (normals outward) with cavities inside it (their "
+                "surfaces' normals pointing into the cavity, as for a pressure hull)")
+    return outer, inner
+
+
+def _surface_shells(surfaces: list[int]) -> list[list[int]]:
+    """The gmsh surfaces grouped into closed shells (surfaces that share a boundary curve
+    belong to one), the one of the largest bounding box first (the outer surface)."""
+    parent = {s: s for s in surfaces}
+
+    def root(s: int) -> int:
+        while parent[s] != s:
+            s = parent[s]
+        return s
+
+    by_curve: dict[int, int] = {}
+    for s in surfaces:
+        for _, curve in gmsh.model.getBoundary([(2, s)], oriented=False):
+            other = by_curve.setdefault(abs(curve), s)
+            parent[root(s)] = root(other)
+    groups: dict[int, list[int]] = {}
+    for s in surfaces:
+        groups.setdefault(root(s), []).append(s)
+
+    def size(group: list[int]) -> float:
+        boxes = np.array([gmsh.model.getBoundingBox(2, s) for s in group])
+        return float(np.prod(boxes[:, 3:].max(axis=0) - boxes[:, :3].min(axis=0)))
+
+    return sorted(groups.values(), key=size, reverse=True)
 
 
 def hull_properties(mesh: trimesh.Trimesh, density: float | ElasticMedium) -> HullProperties:
@@ -283,21 +337,23 @@ def build_hull_mesh(
     if element_order not in (1, 2):
         raise ValueError(f"element_order={element_order!r} is not allowed: must be 1 or 2")
     check_hull(mesh)
+    outer, cavities = _outer_and_cavities(mesh, "surface")
     start = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
-        stl = Path(tmp) / "hull.stl"
-        mesh.export(stl)
         with gmsh_session("hull"):
-            gmsh.merge(str(stl))
+            for i, shell in enumerate([outer, *cavities]):  # one discrete surface each
+                stl = Path(tmp) / f"shell{i}.stl"
+                shell.export(stl)
+                gmsh.merge(str(stl))
             if remesh_surface:
                 gmsh.model.mesh.classifySurfaces(math.radians(angle), True, True, math.pi)
                 gmsh.model.mesh.createGeometry()
-            surfaces = [t for _, t in gmsh.model.getEntities(2)]
-            loop = gmsh.model.geo.addSurfaceLoop(surfaces)
-            vol = gmsh.model.geo.addVolume([loop])
+            shells = _surface_shells([t for _, t in gmsh.model.getEntities(2)])
+            loops = [gmsh.model.geo.addSurfaceLoop(s) for s in shells]  # the outer first
+            vol = gmsh.model.geo.addVolume(loops)
             gmsh.model.geo.synchronize()
             add_physical(3, [vol], names.HULL)
-            add_physical(2, surfaces, names.WET_SURFACE)
+            add_physical(2, shells[0], names.WET_SURFACE)
             gmsh.option.setNumber("Mesh.MeshSizeMax", mesh_size)
             gmsh.option.setNumber("Mesh.MeshSizeMin", 0.1 * mesh_size)
             gmsh.option.setNumber("Mesh.ElementOrder", element_order)

@@ -179,3 +179,34 @@ def test_tetrahedra_that_miss_part_of_the_body_are_refused(tmp_path, monkeypatch
         hull.build_hull_mesh(box, tmp_path / "again.msh", mesh_size=0.1,
                              remesh_surface=False)
     assert not (tmp_path / "again.msh").exists()
+
+
+@pytest.mark.parametrize("remesh", [False, True])
+def test_a_hollow_hull_is_a_solid_with_a_cavity(tmp_path, remesh):
+    """A pressure hull: a closed cylinder (R 0.1 m, 1 m) with a closed cavity (R 0.09 m,
+    0.98 m) whose surface faces into it. Loaded from one file; its tetrahedra fill the
+    wall alone (the volume difference, 2 % allowed by the build's own check, here within
+    1e-6 without remeshing), and ``wet_surface`` is the outer surface only. Two bodies
+    side by side are still refused."""
+    outer = trimesh.creation.cylinder(radius=0.1, height=1.0, sections=32)
+    inner = trimesh.creation.cylinder(radius=0.09, height=0.98, sections=32)
+    inner.invert()
+    path = tmp_path / "hollow.stl"
+    trimesh.util.concatenate([outer, inner]).export(path)
+    shell = load_hull(path)
+    wall = outer.volume + inner.volume  # inner.volume < 0: its normals face the cavity
+    assert shell.volume == pytest.approx(wall, rel=1e-6)  # STL stores float32
+    msh = build_hull_mesh(shell, tmp_path / "hollow.msh", mesh_size=0.02,
+                          remesh_surface=remesh)
+    mesh = load_mesh(msh)
+    assert subdomain_volumes(mesh)[names.HULL] == pytest.approx(
+        shell.volume, rel=0.02 if remesh else 1e-6)
+    outer_faces = mesh.facets[:, mesh.boundaries[names.WET_SURFACE]]
+    radius = np.hypot(*mesh.p[:2, outer_faces.ravel()])
+    ends = np.abs(mesh.p[2, outer_faces.ravel()]) > 0.5 - 1e-9
+    assert np.all((radius > 0.1 - 1e-3) | ends)  # nothing of the cavity's surface
+    side = trimesh.creation.cylinder(radius=0.1, height=1.0, sections=32)
+    side.apply_translation((0.5, 0.0, 0.0))
+    trimesh.util.concatenate([outer, side]).export(tmp_path / "two.stl")
+    with pytest.raises(HullError, match="disconnected bodies"):
+        load_hull(tmp_path / "two.stl")
