@@ -238,6 +238,15 @@ def test_cli_errors_are_one_line_with_an_exit_status(tmp_path, monkeypatch, caps
     with pytest.raises(RuntimeError, match="error -9"):
         main(["-q", "--debug", "study", "fig06", "--out", str(tmp_path)])
 
+    class InterruptedStudy:
+        @staticmethod
+        def run():
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(studies, "load", lambda name: InterruptedStudy)
+    assert main(["-q", "study", "fig06", "--out", str(tmp_path)]) == 130
+    assert "interrupted" in capsys.readouterr().err
+
 
 def test_console_entry_point_help():
     """The installed command answers --help (run as a subprocess, as a user would)."""

@@ -316,6 +316,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     try:
         return commands[args.command](args)
+    except KeyboardInterrupt:
+        if args.debug:
+            raise
+        print(f"vibroacoustic {args.command}: interrupted (a study run again with the same "
+              "command continues from its checkpoints)", file=sys.stderr)
+        return 130
     except Exception as err:  # one line and an exit status; the traceback with --debug
         if args.debug:
             raise
