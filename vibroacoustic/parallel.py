@@ -26,8 +26,11 @@ BLAS threads
       inside ``threadpoolctl.threadpool_limits(1)`` when threadpoolctl is installed,
       which resizes the pools of the BLAS and OpenMP libraries already loaded.
 
-    One thread per task also makes results independent of where a task ran: serial and
-    parallel runs agree bit for bit.
+    One thread per task also makes the arithmetic of a task independent of the worker it
+    ran on. It does not make every run agree bit for bit: on the coarse glider in water
+    (``study fig16``, three frequencies) a local cluster and the serial mode were measured
+    to differ by up to 5e-12 relative, and the command's default path (this process, BLAS
+    on every core) by 1e-11; a checkpointed run resumed in the same mode is bit-identical.
 
 Lost workers
     A worker process that dies mid-task (killed, out of memory) costs only its task: the
