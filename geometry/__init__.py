@@ -50,6 +50,10 @@ from .sizing import (
     sizing_preset,
 )
 
+#: The hull functions, imported on first use (``geometry.hull`` imports trimesh).
+_HULL_NAMES = ("HullError", "HullProperties", "load_hull", "check_hull", "hull_properties",
+               "build_hull_mesh")
+
 __all__ = [
     "names",
     "RingGeometry",
@@ -70,17 +74,8 @@ __all__ = [
     "cached_glider_mesh",
     "cached_ring_mesh",
     "mesh_cache_key",
-    "HullError",
-    "HullProperties",
-    "load_hull",
-    "check_hull",
-    "hull_properties",
-    "build_hull_mesh",
+    *_HULL_NAMES,
 ]
-
-#: The hull functions, imported on first use (``geometry.hull`` imports trimesh).
-_HULL_NAMES = ("HullError", "HullProperties", "load_hull", "check_hull", "hull_properties",
-               "build_hull_mesh")
 
 
 def __getattr__(name: str) -> object:

@@ -22,6 +22,7 @@ from vibroacoustic.cli import main
 from vibroacoustic.materials import AIR, WATER, FluidMaterial, SolidMaterial
 from vibroacoustic.models.band_split import box_sizing, sweep_in_bands
 from vibroacoustic.models.glider import GliderSweep
+from vibroacoustic.parallel import run_tasks
 from vibroacoustic.physics.box_pml import BoxPMLProfile
 from vibroacoustic.solve import factorize
 from vibroacoustic.solve.methods import Direct, Reduced
@@ -38,7 +39,9 @@ CLI_CASES = [
     (["study", "fig06", "--drives", "x"], "fig06 takes no --drives"),
     (["study", "fig06", "--workers", "2"], "fig06 takes no --scheduler/--workers"),
     (GLIDER + ["--freq-min", "500", "--freq-max", "100", "--freq-count", "3"],
-     "freq_min=500.0 is not allowed"),
+     "freq_min=500.0 is not allowed: must be below freq_max=100.0"),
+    (GLIDER + ["--freq-min", "0", "--freq-max", "100", "--freq-count", "3"],
+     "freq_min=0.0 is not allowed: must be a finite number > 0"),
     (GLIDER + FREQ + ["--freq-count", "0"], "freq_count=0 is not allowed"),
     (GLIDER + FREQ + ["--freq-count", "1000000"], "freq_count=1000000 is not allowed"),
     (GLIDER + ["--freq-min", "-1", "--freq-max", "100", "--freq-count", "3"],
@@ -131,6 +134,8 @@ API_CASES = [
     (lambda: sweep_in_bands([{}], [-1.0]), "frequencies_hz[0]=-1.0 is not allowed"),
     (lambda: sweep_in_bands([{}, {}], [100.0]), "bands[1] is not allowed"),
     (lambda: box_sizing("coarse", AIR, -0.1), "size=-0.1 is not allowed"),
+    (lambda: run_tasks(abs, [1], checkpoint=object()),
+     "checkpoint of type object is not allowed"),
 ]
 
 

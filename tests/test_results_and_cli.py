@@ -211,19 +211,14 @@ def test_cli_list_and_errors(capsys):
 
 
 def test_cli_errors_are_one_line_with_an_exit_status(tmp_path, monkeypatch, capsys):
-    """Bad input: exit 2 and one line naming it (an --out that is a file, a case file that
-    is not UTF-8); a run that fails: exit 1, the error's type and a pointer to --debug;
-    with --debug the exception itself."""
+    """Bad input: exit 2 and one line naming it (an --out that is a file; the table of
+    bad values is tests/test_bad_input.py); a run that fails: exit 1, the error's type and
+    a pointer to --debug; with --debug the exception itself; Ctrl-C: 130."""
     afile = tmp_path / "afile"
     afile.write_text("")
     assert main(["-q", "study", "fig06", "--out", str(afile)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and str(afile) in err and "Not a directory" in err
-    case = tmp_path / "case.toml"
-    case.write_bytes(b"\xff\xfe[mesh]\n")
-    assert main(["solve", str(case)]) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "not UTF-8 text" in err and str(case) in err
 
     class FailingStudy:
         @staticmethod
@@ -267,20 +262,6 @@ def test_cli_mesh_command_writes_msh_and_png(tmp_path, monkeypatch):
     png = tmp_path / "out" / "ring1_coarse.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert (tmp_path / "out" / "ring1_coarse.msh").stat().st_size > 1000
-
-
-@pytest.mark.parametrize("argv, message", [
-    (["--freq-min", "500", "--freq-max", "100", "--freq-count", "3"],
-     "freq_min=500.0 is not allowed: must be below freq_max=100.0"),
-    (["--freq-min", "0", "--freq-max", "100", "--freq-count", "3"],
-     "freq_min=0.0 is not allowed: must be a finite number > 0"),
-    (["--freq-min", "10", "--freq-max", "100"], "go together"),
-    (["--freq-min", "10", "--freq-max", "100", "--freq-count", "0"],
-     "freq_count=0 is not allowed"),
-])
-def test_cli_frequency_options_are_checked(argv, message, capsys):
-    assert main(["study", "fig15", *argv]) == 2
-    assert message in capsys.readouterr().err
 
 
 def test_glider_study_writes_named_columns(tmp_path):

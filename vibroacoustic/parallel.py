@@ -323,10 +323,10 @@ def run_tasks(
     if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
         raise ValueError(f"retries={retries!r} is not allowed: must be an integer >= 0")
     if checkpoint is not None and not all(callable(getattr(checkpoint, m, None))
-                                          for m in ("keys", "save", "load")):
+                                          for m in ("keys", "save", "load", "get")):
         raise ValueError(f"checkpoint of type {type(checkpoint).__name__} is not allowed: "
                          "must be a vibroacoustic.checkpoint.CheckpointStore (or an object "
-                         "with its keys, save and load methods) or None")
+                         "with its keys, save, load and get methods) or None")
     task_list = list(tasks)
     n_tasks = len(task_list)
     task_keys = _task_keys(keys, n_tasks)

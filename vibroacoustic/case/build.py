@@ -13,6 +13,7 @@ import dataclasses
 import logging
 import math
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -35,6 +36,8 @@ from .schema import Case, CaseError
 
 if TYPE_CHECKING:
     from skfem.mesh import Mesh
+
+    from ..system import AcousticModel
 
 __all__ = ["CaseModel", "CaseOutputs", "build_model"]
 
@@ -314,20 +317,21 @@ def _dofs(parts: ModelParts) -> np.ndarray:
     return parts.acoustic.dofs
 
 
-def _check_points(acoustic: Any, labels: Any, points: np.ndarray) -> None:
-    """Each field point lies in the fluid, not outside the mesh or in the PML (where the
-    field is the layer's, not a physical one): :class:`CaseError` naming the first that
-    does not."""
+def _check_points(acoustic: AcousticModel, labels: Iterable[str], points: np.ndarray
+                  ) -> None:
+    """Each field point (``points`` (3, n), one per label) lies in the fluid, not outside
+    the mesh or in the PML (where the field is the layer's, not a physical one):
+    :class:`CaseError` naming the first that does not."""
     from ..post import locate_points
 
     cells = locate_points(acoustic, points)
-    layer = set(np.asarray(getattr(acoustic, "pml_elements", ()), dtype=np.int64).tolist())
-    for label, cell, xyz in zip(labels, cells, points.T):
+    in_layer = np.isin(cells, acoustic.pml_elements)
+    for label, cell, layer, xyz in zip(labels, cells, in_layer, points.T):
         where = [round(float(c), 6) for c in xyz]
         if cell < 0:
             raise CaseError(f"outputs.points.{label} = {where} is not allowed: the point lies "
                             "outside the fluid mesh")
-        if int(cell) in layer:
+        if layer:
             raise CaseError(f"outputs.points.{label} = {where} is not allowed: the point lies "
                             "in the PML, where the field is not physical; put it inside the "
                             "fluid/PML interface")
