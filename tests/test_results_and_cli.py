@@ -230,6 +230,9 @@ def test_cli_errors_are_one_line_with_an_exit_status(tmp_path, monkeypatch, caps
     err = capsys.readouterr().err
     assert err == ("vibroacoustic study: RuntimeError: MUMPS failed with error -9 (--debug "
                    "shows where)\n")
+    log = (tmp_path / "vibroacoustic.log").read_text()  # where the traceback went
+    assert "run ended by RuntimeError: MUMPS failed with error -9" in log
+    assert "Traceback (most recent call last)" in log and 'raise RuntimeError("MUMPS' in log
     with pytest.raises(RuntimeError, match="error -9"):
         main(["-q", "--debug", "study", "fig06", "--out", str(tmp_path)])
 
@@ -241,6 +244,24 @@ def test_cli_errors_are_one_line_with_an_exit_status(tmp_path, monkeypatch, caps
     monkeypatch.setattr(studies, "load", lambda name: InterruptedStudy)
     assert main(["-q", "study", "fig06", "--out", str(tmp_path)]) == 130
     assert "interrupted" in capsys.readouterr().err
+
+
+def test_terminal_is_quiet_and_the_log_file_has_the_run(tmp_path):
+    """As a user runs it (a subprocess, with a real terminal handler): by default the
+    terminal gets nothing but warnings and errors, while ``DIR/vibroacoustic.log`` gets
+    the command line and the package's INFO messages; ``-v`` shows them on the terminal
+    too. A second run appends to the log."""
+    command = [sys.executable, "-m", "vibroacoustic", "study", "fig06", "--no-plots",
+               "--out", str(tmp_path)]
+    quiet = subprocess.run(command, capture_output=True, text=True, check=True)
+    assert quiet.stderr == "" and quiet.stdout == ""
+    log = (tmp_path / "vibroacoustic.log").read_text()
+    assert "INFO vibroacoustic: vibroacoustic " in log and "study fig06 --no-plots" in log
+    assert "fig06: 4 files in" in log
+    verbose = subprocess.run(command[:3] + ["-v"] + command[3:], capture_output=True,
+                             text=True, check=True)
+    assert "INFO vibroacoustic: fig06: 4 files in" in verbose.stderr
+    assert (tmp_path / "vibroacoustic.log").read_text().count("fig06: 4 files in") == 2
 
 
 def test_console_entry_point_help():

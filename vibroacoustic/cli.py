@@ -4,11 +4,14 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import errno
 import inspect
 import logging
+import os
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 from geometry.sizing import PRESETS
@@ -20,6 +23,11 @@ __all__ = ["main", "build_parser"]
 
 logger = logging.getLogger("vibroacoustic")
 
+#: Name of the log file each command appends to in its output folder.
+LOG_FILE = "vibroacoustic.log"
+
+_PACKAGE_LOGGERS = ("vibroacoustic", "studies", "geometry")
+
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``vibroacoustic`` command."""
@@ -30,8 +38,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     verbosity = parser.add_mutually_exclusive_group()
-    verbosity.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
-    verbosity.add_argument("-q", "--quiet", action="store_true", help="log warnings only")
+    verbosity.add_argument("-v", "--verbose", action="store_true",
+                           help="show progress messages on the terminal too (the log file "
+                           "then also gets debug messages)")
+    verbosity.add_argument("-q", "--quiet", action="store_true",
+                           help="no progress bars: warnings and errors only")
     parser.add_argument("--debug", action="store_true",
                         help="show the traceback of an error (by default one line)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
@@ -117,7 +128,8 @@ def _solve_case(args: argparse.Namespace) -> int:
     try:
         case = load_case(args.case)
         out = args.out if args.out is not None else Path("results") / case.name
-        result = solve_case(case, out)
+        with _log_file(out, args.verbose):
+            result = solve_case(case, out)
     except CaseError as err:
         print(f"vibroacoustic solve: {args.case}: {err}", file=sys.stderr)
         return 2
@@ -126,13 +138,83 @@ def _solve_case(args: argparse.Namespace) -> int:
     return 0
 
 
+class _AtLeast(logging.Filter):
+    """Pass records of ``level`` and above (a filter, not a handler level, because tqdm's
+    ``logging_redirect_tqdm`` copies a console handler's filters but not its level)."""
+
+    def __init__(self, level: int) -> None:
+        super().__init__()
+        self.level = level
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return record.levelno >= self.level
+
+
+def _is_terminal(handler: logging.Handler) -> bool:
+    return (isinstance(handler, logging.StreamHandler)
+            and getattr(handler, "stream", None) in (sys.stdout, sys.stderr))
+
+
 def _configure_logging(verbose: bool, quiet: bool) -> None:
-    """Log this package at INFO (DEBUG with -v, WARNING with -q), other packages at WARNING."""
+    """Quiet terminal: warnings and errors (and progress bars) by default, progress messages
+    too with ``-v``, no progress bars with ``-q``. Everything this package logs at INFO
+    (DEBUG with ``-v``) also goes to the run's log file (:func:`_log_file`). Other
+    packages log at WARNING; Python warnings are logged like the package's own."""
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s",
                         stream=sys.stderr)
-    level = logging.DEBUG if verbose else logging.WARNING if quiet else logging.INFO
-    for name in ("vibroacoustic", "studies", "geometry"):
-        logging.getLogger(name).setLevel(level)
+    logging.captureWarnings(True)
+    for name in _PACKAGE_LOGGERS:
+        logging.getLogger(name).setLevel(logging.DEBUG if verbose else logging.INFO)
+    for handler in logging.getLogger().handlers:
+        if _is_terminal(handler):
+            for old in [f for f in handler.filters if isinstance(f, _AtLeast)]:
+                handler.removeFilter(old)
+            handler.addFilter(_AtLeast(logging.INFO if verbose else logging.WARNING))
+
+
+@contextlib.contextmanager
+def _progress_bars(shown: bool) -> Iterator[None]:
+    """Show or hide every progress bar of the run (tqdm reads ``TQDM_*`` variables as the
+    defaults of each bar, in this process and in the worker processes it starts)."""
+    before = os.environ.get("TQDM_DISABLE")
+    if not shown:
+        os.environ["TQDM_DISABLE"] = "1"
+    try:
+        yield
+    finally:
+        if before is None:
+            os.environ.pop("TQDM_DISABLE", None)
+        else:
+            os.environ["TQDM_DISABLE"] = before
+
+
+@contextlib.contextmanager
+def _log_file(folder: Path, verbose: bool) -> Iterator[None]:
+    """Append this run's log to ``folder/vibroacoustic.log`` (:data:`LOG_FILE`): the command
+    line, the package's messages at INFO (DEBUG with ``-v``), warnings, and the traceback
+    of an error that ends the run (the terminal shows it only with ``--debug``)."""
+    if folder.exists() and not folder.is_dir():
+        raise NotADirectoryError(errno.ENOTDIR, "Not a directory (--out names the output "
+                                 "folder)", str(folder))
+    folder.mkdir(parents=True, exist_ok=True)
+    handler = logging.FileHandler(folder / LOG_FILE, encoding="utf-8")
+    handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
+    handler.setLevel(logging.DEBUG if verbose else logging.INFO)
+    root = logging.getLogger()
+    root.addHandler(handler)
+    try:
+        logger.info("vibroacoustic %s: %s", __version__, " ".join(sys.argv[1:]))
+        try:
+            yield
+        except BaseException as err:
+            record = logger.makeRecord(logger.name, logging.ERROR, __file__, 0,
+                                       "run ended by %s: %s", (type(err).__name__, err),
+                                       sys.exc_info())
+            handler.handle(record)  # the file only
+            raise
+    finally:
+        root.removeHandler(handler)
+        handler.close()
 
 
 def _frequency_option(args: argparse.Namespace):
@@ -245,33 +327,37 @@ def _run_studies(args: argparse.Namespace) -> int:
     except ValueError as err:
         print(f"vibroacoustic study: {err}", file=sys.stderr)
         return 2
-    with logging_redirect_tqdm():
-        for name in tqdm(names, desc="studies", unit="study", disable=len(names) < 2):
-            start = time.perf_counter()
-            module = studies.load(name)
-            accepted = inspect.signature(module.run).parameters
-            options: dict = {}
-            glider = "model" in accepted  # the glider studies take damping in the model
-            for key, value, flag in (
-                    ("mesh", args.mesh, "--mesh"), ("freq_hz", freq_hz, "--freq-*"),
-                    ("paper", args.paper or None, "--paper"),
-                    ("model", model if glider or glider_flags else None,
-                     "--drives/--surface-average/--buoyancy"),
-                    ("damping", None if glider else damping, "--damping")):
-                if value is None:
-                    continue
-                if key not in accepted:
-                    print(f"vibroacoustic study: {name} takes no {flag}", file=sys.stderr)
-                    return 2
-                options[key] = value
-            if "fields_dir" in accepted and not args.no_fields:
-                options["fields_dir"] = args.out / name / "fields"
-            if "sweep_options" in accepted:
-                options["sweep_options"] = _sweep_options(args)
-            elif args.scheduler is not None or args.workers is not None:
-                print(f"vibroacoustic study: {name} takes no --scheduler/--workers",
-                      file=sys.stderr)
+    plans = []  # every study's options are checked before anything is written
+    for name in names:
+        module = studies.load(name)
+        accepted = inspect.signature(module.run).parameters
+        options: dict = {}
+        glider = "model" in accepted  # the glider studies take damping in the model
+        for key, value, flag in (
+                ("mesh", args.mesh, "--mesh"), ("freq_hz", freq_hz, "--freq-*"),
+                ("paper", args.paper or None, "--paper"),
+                ("model", model if glider or glider_flags else None,
+                 "--drives/--surface-average/--buoyancy"),
+                ("damping", None if glider else damping, "--damping")):
+            if value is None:
+                continue
+            if key not in accepted:
+                print(f"vibroacoustic study: {name} takes no {flag}", file=sys.stderr)
                 return 2
+            options[key] = value
+        if "fields_dir" in accepted and not args.no_fields:
+            options["fields_dir"] = args.out / name / "fields"
+        if "sweep_options" in accepted:
+            options["sweep_options"] = _sweep_options(args)
+        elif args.scheduler is not None or args.workers is not None:
+            print(f"vibroacoustic study: {name} takes no --scheduler/--workers",
+                  file=sys.stderr)
+            return 2
+        plans.append((name, module, options))
+    with logging_redirect_tqdm(), _log_file(args.out, args.verbose):
+        for name, module, options in tqdm(plans, desc="studies", unit="study",
+                                          disable=len(plans) < 2):
+            start = time.perf_counter()
             result = module.run(**options)
             result.metadata["wall_time_s"] = round(time.perf_counter() - start, 3)
             paths = write_study(result, args.out, plots=not args.no_plots)
@@ -281,6 +367,11 @@ def _run_studies(args: argparse.Namespace) -> int:
 
 
 def _build_mesh(args: argparse.Namespace) -> int:
+    with _log_file(args.out, args.verbose):
+        return _write_mesh(args)
+
+
+def _write_mesh(args: argparse.Namespace) -> int:
     import shutil
 
     from geometry import FluidDomain, GliderGeometry, cached_glider_mesh, cached_ring_mesh
@@ -315,7 +406,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 0
     try:
-        return commands[args.command](args)
+        with _progress_bars(not args.quiet):
+            return commands[args.command](args)
     except KeyboardInterrupt:
         if args.debug:
             raise
