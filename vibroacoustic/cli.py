@@ -93,8 +93,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="glider studies: keep no checkpoints")
     study.add_argument("--scheduler", default=None, metavar="ADDRESS",
                        help="glider studies: run the configurations on the Dask cluster at "
-                       "ADDRESS (e.g. tcp://10.0.0.5:8786); checkpoints and fields must be "
-                       "on a file system the workers share")
+                       "ADDRESS (e.g. tcp://10.0.0.5:8786; checkpoints and fields must be "
+                       "on a file system the workers share), or 'serial': one after another "
+                       "here with one BLAS thread, bit for bit what a cluster gives")
     study.add_argument("--workers", type=int, default=None, metavar="N",
                        help="glider studies: run the configurations on a local cluster of N "
                        "processes (each holds its own factorisation: about 11 GB peak on "
@@ -119,6 +120,13 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("case", type=Path, metavar="CASE.toml", help="the case file")
     solve.add_argument("--out", type=Path, default=None, metavar="DIR",
                        help="output folder (default: ./results/<case name>)")
+    solve.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="solve chunks of frequencies on the Dask cluster at ADDRESS "
+                       "(e.g. tcp://10.0.0.5:8786), or 'serial': one after another here "
+                       "with one BLAS thread")
+    solve.add_argument("--workers", type=int, default=None, metavar="N",
+                       help="solve chunks of frequencies on a local cluster of N processes "
+                       "(each assembles nothing: the operator travels to it once)")
     return parser
 
 
@@ -126,10 +134,11 @@ def _solve_case(args: argparse.Namespace) -> int:
     from .case import CaseError, load_case, solve_case
 
     try:
+        _check_parallel_options(args)
         case = load_case(args.case)
         out = args.out if args.out is not None else Path("results") / case.name
         with _log_file(out, args.verbose):
-            result = solve_case(case, out)
+            result = solve_case(case, out, scheduler=args.scheduler, n_workers=args.workers)
     except CaseError as err:
         print(f"vibroacoustic solve: {args.case}: {err}", file=sys.stderr)
         return 2
@@ -287,13 +296,16 @@ def _sweep_options(args: argparse.Namespace) -> dict:
 
 
 def _check_parallel_options(args: argparse.Namespace) -> None:
-    if args.no_checkpoint and args.checkpoint is not None:
+    if getattr(args, "no_checkpoint", False) and args.checkpoint is not None:
         raise ValueError("--checkpoint and --no-checkpoint are not allowed together")
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"workers={args.workers!r} is not allowed: must be >= 1")
     if args.workers is not None and args.scheduler is not None:
         raise ValueError("--workers is not allowed with --scheduler: the cluster at "
                          f"{args.scheduler!r} has its own workers")
+    from .parallel import check_scheduler
+
+    check_scheduler(args.scheduler, args.workers)
 
 
 def _run_studies(args: argparse.Namespace) -> int:

@@ -26,11 +26,16 @@ BLAS threads
       inside ``threadpoolctl.threadpool_limits(1)`` when threadpoolctl is installed,
       which resizes the pools of the BLAS and OpenMP libraries already loaded.
 
-    One thread per task also makes the arithmetic of a task independent of the worker it
-    ran on. It does not make every run agree bit for bit: on the coarse glider in water
-    (``study fig16``, three frequencies) a local cluster and the serial mode were measured
-    to differ by up to 5e-12 relative, and the command's default path (this process, BLAS
-    on every core) by 1e-11; a checkpointed run resumed in the same mode is bit-identical.
+    One thread per task also makes the arithmetic of a task independent of where it ran:
+    a local cluster, a killed worker's task run again on another worker, and the serial
+    mode give bit-identical results (measured on ``study fig16``, the coarse glider in
+    water at three frequencies, every variable of ``results.nc``; tested on a case file and
+    on the glider in water, each with a worker killed mid-task:
+    ``tests/test_parallel_models.py``). What differs is the command's default path, the
+    tasks run in this process with BLAS and MUMPS threads on every core: threaded sums
+    add in another order, which moved the same study's results by up to 1.6e-10 relative
+    (3e-12 relative on its dB levels). A checkpointed run resumed in the same mode is
+    bit-identical.
 
 Lost workers
     A worker process that dies mid-task (killed, out of memory) costs only its task: the
@@ -69,7 +74,8 @@ from tqdm import tqdm
 if TYPE_CHECKING:
     import distributed
 
-__all__ = ["BLAS_THREAD_VARIABLES", "TaskError", "restore_environment", "run_tasks"]
+__all__ = ["BLAS_THREAD_VARIABLES", "TaskError", "check_scheduler", "restore_environment",
+           "run_tasks"]
 
 logger = logging.getLogger(__name__)
 
@@ -171,6 +177,12 @@ def _check_n_workers(n_workers: Any, mode: str, scheduler: Any) -> int | None:
             "started with, and 'serial' runs in this process"
         )
     return n_workers
+
+
+def check_scheduler(scheduler: Any, n_workers: Any = None) -> None:
+    """Refuse, naming the value, a ``scheduler`` or ``n_workers`` that :func:`run_tasks`
+    would refuse; for callers that check their options before a long set-up."""
+    _check_n_workers(n_workers, _check_scheduler(scheduler), scheduler)
 
 
 def _task_keys(keys: Sequence[str] | None, n_tasks: int) -> list[str]:

@@ -30,29 +30,59 @@ def _solution_norm(x: np.ndarray, omega: float) -> dict[str, float]:
     return {"solution_norm": float(np.linalg.norm(x))}
 
 
-def _sweep(model: CaseModel, freqs: np.ndarray) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+def _sweep(model: CaseModel, freqs: np.ndarray, executor: Any
+           ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     """The output columns at every frequency, by the sweep engine (one factorisation of
-    ``A(omega)`` each, :class:`~vibroacoustic.solve.frequency.Direct`); and the solver
-    metadata (back-end, options, ``total_factor_time_s``, ``total_solve_time_s``)."""
+    ``A(omega)`` each, :class:`~vibroacoustic.solve.frequency.Direct`, chunks of
+    frequencies as tasks of ``executor`` if one is given); and the solver metadata
+    (back-end, options, ``total_factor_time_s``, ``total_solve_time_s``) with the
+    parallel run's report under ``parallel`` (``None`` in this process)."""
     from ..solve.frequency import Direct, FrequencyProblem, sweep
 
     # The engine needs an output; a case without output columns still solves (and writes
     # freq_hz alone).
     outputs = model.outputs if model.outputs.names else _solution_norm
     problem = FrequencyProblem(model.operator, model.load, outputs, name=model.case.name)
-    result = sweep(problem, freqs, Direct(backend=model.case.solver.backend))
-    return ({k: result.outputs[k] for k in model.outputs.names},
-            dict(result.metadata["solver"]))
+    result = sweep(problem, freqs, Direct(backend=model.case.solver.backend),
+                   executor=executor)
+    solver = dict(result.metadata["solver"])
+    direct = result.metadata["direct"]
+    solver["parallel"] = None if executor is None else {
+        k: direct[k] for k in ("scheduler", "n_workers", "n_chunks", "n_worker_processes")}
+    return {k: result.outputs[k] for k in model.outputs.names}, solver
 
 
-def solve_case(case_or_path: Case | str | Path, out_dir: str | Path | None = None
-               ) -> CaseResult:
+def _executor(scheduler: Any, n_workers: Any) -> Any:
+    from ..solve.frequency import Executor
+
+    if scheduler is None and n_workers is None:
+        return None
+    return Executor(scheduler, n_workers)  # refuses either by name
+
+
+def solve_case(case_or_path: Case | str | Path, out_dir: str | Path | None = None, *,
+               scheduler: Any = None, n_workers: int | None = None) -> CaseResult:
     """Solve a case at its frequencies; with ``out_dir``, write ``results.csv``,
     ``results.nc`` and ``metadata.json`` there (each atomically, ``metadata.json`` last;
     all or nothing: :func:`~vibroacoustic.results.result_folder`).
 
     The system is assembled once (an affine operator over the active unknowns); each
     frequency is one weighted sum of stored matrices, one factorisation and one solve.
+
+    Parameters
+    ----------
+    case_or_path : Case or path-like
+        The case, or its TOML file.
+    out_dir : path-like, optional
+        Folder of the results (default: none written).
+    scheduler, n_workers : optional
+        Run chunks of frequencies as tasks (:func:`~vibroacoustic.parallel.run_tasks`): on
+        a local cluster of ``n_workers`` processes, on the Dask cluster at ``scheduler``
+        (an address or a ``distributed.Client``), or one after another here with
+        ``scheduler="serial"``. Each task runs with one BLAS thread, so these three give
+        bit-identical results, also when a worker dies and its chunk runs again elsewhere.
+        Default: this process, BLAS on every core (the same numbers to about 1e-10
+        relative: multithreaded sums round differently).
 
     Returns
     -------
@@ -66,8 +96,9 @@ def solve_case(case_or_path: Case | str | Path, out_dir: str | Path | None = Non
     case = case_or_path if isinstance(case_or_path, Case) else load_case(case_or_path)
     # a Case built or changed in Python has not been through the file's checks
     freqs = check.positive_array("frequencies_hz", case.frequencies_hz)
+    executor = _executor(scheduler, n_workers)
     model = build_model(case, start)
-    columns, solver_meta = _sweep(model, freqs)
+    columns, solver_meta = _sweep(model, freqs, executor)
     if "sound_power_w" in columns:
         for freq, power in zip(freqs, columns["sound_power_w"]):
             if power <= 0:

@@ -291,6 +291,11 @@ class Executor:
     scheduler: str | distributed.Client | None = None
     n_workers: int | None = None
 
+    def __post_init__(self) -> None:
+        from ..parallel import check_scheduler
+
+        check_scheduler(self.scheduler, self.n_workers)  # before any set-up, by name
+
     def run(self, function: Callable[[Any], Any], tasks: Sequence[Any], *, keys: Sequence[str],
             checkpoint: CheckpointStore | None, progress: bool) -> tuple[list[Any], dict[str, Any]]:
         from ..parallel import run_tasks

@@ -184,7 +184,7 @@ class CoupledModel:
             add(coef, mat)
         # a term of one matrix is that matrix (a shared fluid block stays shared)
         return AffineOperator([(c, merged[c][0] if len(merged[c]) == 1
-                                else sum(merged[c]).tocsr()) for c in order])
+                                else sum(merged[c][1:], merged[c][0]).tocsr()) for c in order])
 
     def split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(u, p)`` parts of a joint vector."""
