@@ -102,6 +102,7 @@ from ..system.coupled import COUPLINGS
 from .drives import DEFAULT_DRIVES, DRIVES, check_drives, drive_load
 from .glider_outputs import POWER_METHODS, GliderOutputs
 from .glider_result import GliderSweepResult
+from .size_estimate import check_fluid_size
 from .isolation import (
     CONFIGURATIONS,
     check_configurations,
@@ -267,6 +268,9 @@ class GliderSweep:
         self.buoyancy = buoyancy
         self.materials = {c: material_map(c, buoyancy=buoyancy, **kwargs)
                           for c in self.configurations}  # ValueError naming buoyancy
+        #: Lower bounds on the fluid's size, checked before meshing (None in vacuo).
+        self.size_estimate = (None if self.fluid_domain is None else check_fluid_size(
+            self.glider, self.fluid_domain, self.sizing))
         self.mesh_file = cached_glider_mesh(self.glider, fluid=self.fluid_domain,
                                             sizing=self.sizing, cache_dir=cache_dir)
         self.mesh = load_mesh(self.mesh_file)
@@ -649,6 +653,9 @@ class GliderSweep:
             "dofs": {"structure": int(self.structure.dofs.size),
                      "fluid": 0 if acoustic is None else int(acoustic.dofs.size),
                      "unknowns": self.n_unknowns},
+            # the lower bounds checked before meshing, against the counts above
+            "fluid_size_estimate": (None if self.size_estimate is None
+                                    else dataclasses.asdict(self.size_estimate)),
             "assembly_time_s": round(self.assembly_time_s, 3),
             "mesh_time_s": round(self._mesh_time_s, 3),
             "versions": package_versions(),
