@@ -400,6 +400,25 @@ def test_case_that_does_not_fit_its_mesh_is_refused_before_assembly(folder, old,
         solve_case(_write(folder, BASE.replace(old, new, 1), "bad.toml"))
 
 
+def test_a_mesh_too_large_for_the_machine_is_refused_before_assembly(folder, monkeypatch):
+    """The example mesh (19 260 unknowns, 0.28 GiB by the fill model) on a machine
+    pretending to have 0.1 GiB of memory and no disk: refused by the mesh file's name, with
+    its counts, before anything is assembled."""
+    import vibroacoustic.case.build as build
+    import vibroacoustic.solve.memory as memory
+
+    def no_assembly(*args, **kwargs):
+        raise AssertionError("the case was assembled")
+
+    monkeypatch.setattr(memory, "available_memory_bytes", lambda: 2 ** 30 // 10)
+    monkeypatch.setattr(memory, "out_of_core_free_bytes", lambda: 0)
+    monkeypatch.setattr(build, "_assemble", no_assembly)
+    with pytest.raises(CaseError, match=r"^mesh\.file='.*shell\.msh' is not allowed: its \d+ "
+                       r"unknowns \(\d+ structural, \d+ fluid\) need about [\d.]+ GiB to "
+                       r"factorise, more than the 0\.1 GiB"):
+        solve_case(_write(folder, BASE, "big.toml"))
+
+
 def test_fluid_that_does_not_enclose_the_structure_is_refused(folder):
     """The outer layer made solid, the water inside it: the structure is the outer boundary
     of the model, the fluid encloses nothing."""

@@ -13,7 +13,7 @@ import dataclasses
 import logging
 import math
 import time
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -42,6 +42,7 @@ if TYPE_CHECKING:
 __all__ = ["CaseModel", "CaseOutputs", "build_model"]
 
 logger = logging.getLogger(__name__)
+
 
 
 class CaseOutputs:
@@ -337,6 +338,50 @@ def _check_points(acoustic: AcousticModel, labels: Iterable[str], points: np.nda
                             "fluid/PML interface")
 
 
+def _quadratic_nodes(mesh, volumes: Sequence[str]) -> int:
+    """Nodes of the quadratic elements on ``volumes``: their vertices and edges."""
+    elements = np.concatenate([np.asarray(mesh.subdomains[v]) for v in volumes])
+    return int(np.unique(mesh.t[:, elements]).size + np.unique(mesh.t2e[:, elements]).size)
+
+
+def _check_size(case: Case, mesh) -> None:
+    """Refuse, before assembly, a case whose factorisation cannot fit this machine.
+
+    The unknowns are counted on the mesh (three per quadratic node of the solids, one per
+    node of the fluid); the memory is the fill model
+    :func:`~vibroacoustic.solve.iterative.estimate_factorization_bytes` with the
+    non-zeros per row of P2 elasticity and P2 Helmholtz measured in ``shared/SOLVERS.md``.
+    Refused when it exceeds the available memory plus the free
+    disk of the out-of-core folder, as for the glider
+    (:mod:`vibroacoustic.models.size_estimate`)."""
+    from ..solve.iterative import (
+        ELASTICITY_P2_NNZ_PER_ROW,
+        HELMHOLTZ_P2_NNZ_PER_ROW,
+        estimate_factorization_bytes,
+    )
+    from ..solve.memory import available_memory_bytes, out_of_core_folder, out_of_core_free_bytes
+
+    solid = 3 * _quadratic_nodes(mesh, [m.volume for m in case.materials]) \
+        if case.materials else 0
+    fluid_volumes = [] if case.fluid is None else list(case.fluid.volumes)
+    fluid_volumes += [] if case.pml is None else list(case.pml.volumes)
+    fluid = _quadratic_nodes(mesh, fluid_volumes) if fluid_volumes else 0
+    n = solid + fluid
+    if n == 0:
+        return
+    need = estimate_factorization_bytes(n, int(ELASTICITY_P2_NNZ_PER_ROW * solid
+                                               + HELMHOLTZ_P2_NNZ_PER_ROW * fluid))
+    folder = out_of_core_folder()
+    have = available_memory_bytes() + out_of_core_free_bytes()
+    if need > have:
+        gib = 2.0 ** 30
+        raise CaseError(
+            f"mesh.file={str(case.mesh_file)!r} is not allowed: its {n} unknowns ({solid} "
+            f"structural, {fluid} fluid) need about {need / gib:.1f} GiB to factorise, more "
+            f"than the {have / gib:.1f} GiB of available memory and free disk for "
+            f"out-of-core factors ({folder}) together; use a coarser mesh")
+
+
 def build_model(case: Case, start: float | None = None) -> CaseModel:
     """Load the case's mesh, check the case against it and assemble everything once.
 
@@ -355,6 +400,7 @@ def build_model(case: Case, start: float | None = None) -> CaseModel:
     mesh = _load_mesh(case)
     mesh_time = time.perf_counter() - start
     _, _, pml_radii = _check_mesh(case, mesh)
+    _check_size(case, mesh)
 
     assembly_start = time.perf_counter()
     parts, operator, pml_profile = _assemble(case, mesh, pml_radii)

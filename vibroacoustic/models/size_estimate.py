@@ -20,7 +20,7 @@ The bound
       left out, which keeps the bound a bound;
     - memory: :func:`~vibroacoustic.solve.iterative.estimate_factorization_bytes` (the
       fill model calibrated on MUMPS's peaks) with ``nnz / n`` of a P2 Helmholtz matrix,
-      :data:`HELMHOLTZ_P2_NNZ_PER_ROW`.
+      :data:`~vibroacoustic.solve.iterative.HELMHOLTZ_P2_NNZ_PER_ROW`.
 
 The check
     A model whose bound exceeds the memory available now plus the free disk space of the
@@ -34,8 +34,6 @@ from __future__ import annotations
 
 import logging
 import math
-import os
-import shutil
 from dataclasses import dataclass
 
 from geometry import names
@@ -43,17 +41,15 @@ from geometry.fluid import FluidDomain
 from geometry.glider import GliderGeometry
 from geometry.sizing import MeshSizing
 
-from ..solve.iterative import estimate_factorization_bytes
-from ..solve.memory import available_memory_bytes
+from ..solve.iterative import HELMHOLTZ_P2_NNZ_PER_ROW, estimate_factorization_bytes
+from ..solve.memory import available_memory_bytes, out_of_core_folder, out_of_core_free_bytes
 
 __all__ = [
-    "HELMHOLTZ_P2_NNZ_PER_ROW",
     "P2_NODES_PER_TETRAHEDRON",
     "TETRAHEDRA_PER_CUBE",
     "FluidSizeEstimate",
     "check_fluid_size",
     "fluid_size_estimate",
-    "out_of_core_folder",
 ]
 
 logger = logging.getLogger(__name__)
@@ -64,10 +60,6 @@ TETRAHEDRA_PER_CUBE = 4.5
 #: Nodes of a quadratic tetrahedral mesh per tetrahedron, a lower bound (1.38 measured
 #: on 436 k tetrahedra, more on smaller meshes).
 P2_NODES_PER_TETRAHEDRON = 1.35
-
-#: Non-zeros per row of a P2 Helmholtz matrix on tetrahedra (``shared/SOLVERS.md``: 27.8
-#: measured on a cube mesh of 148 877 unknowns).
-HELMHOLTZ_P2_NNZ_PER_ROW = 27.8
 
 
 @dataclass(frozen=True)
@@ -129,12 +121,6 @@ def fluid_size_estimate(glider: GliderGeometry, fluid: FluidDomain,
                              memory)
 
 
-def out_of_core_folder() -> str:
-    """Where MUMPS writes out-of-core factors: ``$MUMPS_OOC_TMPDIR``, else ``/tmp``
-    (:class:`~vibroacoustic.solve.direct.MumpsFactorization`)."""
-    return os.environ.get("MUMPS_OOC_TMPDIR") or "/tmp"
-
-
 def check_fluid_size(glider: GliderGeometry, fluid: FluidDomain, sizing: MeshSizing, *,
                      memory_bytes: int | None = None, disk_bytes: int | None = None
                      ) -> FluidSizeEstimate:
@@ -147,7 +133,7 @@ def check_fluid_size(glider: GliderGeometry, fluid: FluidDomain, sizing: MeshSiz
     memory_bytes, disk_bytes : int, optional
         The memory available and the disk space free for out-of-core factors, bytes
         (default: measured now, :func:`~vibroacoustic.solve.memory.available_memory_bytes`
-        and the free space of :func:`out_of_core_folder`).
+        and :func:`~vibroacoustic.solve.memory.out_of_core_free_bytes`).
 
     Returns
     -------
@@ -162,7 +148,7 @@ def check_fluid_size(glider: GliderGeometry, fluid: FluidDomain, sizing: MeshSiz
     estimate = fluid_size_estimate(glider, fluid, sizing)
     memory = available_memory_bytes() if memory_bytes is None else int(memory_bytes)
     folder = out_of_core_folder()
-    disk = shutil.disk_usage(folder).free if disk_bytes is None else int(disk_bytes)
+    disk = out_of_core_free_bytes() if disk_bytes is None else int(disk_bytes)
     gib = 2.0 ** 30
     what = (f"its fluid and PML ({estimate.fluid_volume_m3:.3g} m^3 with elements of "
             f"{estimate.fluid_size_m:.3g} m, {estimate.pml_volume_m3:.3g} m^3 with "

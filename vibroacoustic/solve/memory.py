@@ -24,7 +24,7 @@ from __future__ import annotations
 import logging
 import os
 
-__all__ = ["available_memory_bytes"]
+__all__ = ["available_memory_bytes", "out_of_core_folder", "out_of_core_free_bytes"]
 
 logger = logging.getLogger(__name__)
 
@@ -92,3 +92,19 @@ def available_memory_bytes() -> int:
                        "os.sysconf('SC_AVPHYS_PAGES') is not available; install psutil or "
                        "pass the memory budget explicitly (e.g. choose_solver(..., "
                        "memory_bytes=...))")
+
+
+def out_of_core_folder() -> str:
+    """Where MUMPS writes out-of-core factors: ``$MUMPS_OOC_TMPDIR``, else ``/tmp``
+    (:class:`~vibroacoustic.solve.direct.MumpsFactorization`)."""
+    return os.environ.get("MUMPS_OOC_TMPDIR") or "/tmp"
+
+
+def out_of_core_free_bytes() -> int:
+    """Free disk space of :func:`out_of_core_folder`, bytes (0 if it cannot be read)."""
+    import shutil
+
+    try:
+        return int(shutil.disk_usage(out_of_core_folder()).free)
+    except OSError:
+        return 0

@@ -33,7 +33,9 @@ Modules, each importing only those before it in this list:
 from ..memory import available_memory_bytes
 from .choice import (
     DIRECT_MEMORY_FRACTION,
+    ELASTICITY_P2_NNZ_PER_ROW,
     FILL_CONSTANT,
+    HELMHOLTZ_P2_NNZ_PER_ROW,
     SolverChoice,
     choose_solver,
     estimate_factorization_bytes,
@@ -60,7 +62,9 @@ __all__ = [
     "BlockTriangularPreconditioner",
     "DIRECT_MEMORY_FRACTION",
     "ELASTICITY_AMG_OPTIONS",
+    "ELASTICITY_P2_NNZ_PER_ROW",
     "FILL_CONSTANT",
+    "HELMHOLTZ_P2_NNZ_PER_ROW",
     "IterativeSolver",
     "METHODS",
     "Preconditioner",

@@ -25,7 +25,9 @@ if TYPE_CHECKING:
 
 __all__ = [
     "DIRECT_MEMORY_FRACTION",
+    "ELASTICITY_P2_NNZ_PER_ROW",
     "FILL_CONSTANT",
+    "HELMHOLTZ_P2_NNZ_PER_ROW",
     "SolverChoice",
     "choose_solver",
     "estimate_factorization_bytes",
@@ -38,6 +40,12 @@ logger = logging.getLogger(__name__)
 #: measured peaks (``shared/SOLVERS.md``): P2 Helmholtz, n = 148 877, nnz/n = 27.8,
 #: 3.4 GB gives c = 2.94; P2 elasticity, n ~ 105 000, nnz/n = 81.6, 4.3 GB gives c = 2.88.
 FILL_CONSTANT = 2.9
+
+#: Non-zeros per row of the P2 matrices the fill constant was fitted on: Helmholtz and
+#: elasticity on tetrahedra (``shared/SOLVERS.md``); for estimates made before a matrix
+#: exists (:mod:`vibroacoustic.models.size_estimate`).
+HELMHOLTZ_P2_NNZ_PER_ROW = 27.8
+ELASTICITY_P2_NNZ_PER_ROW = 81.6
 
 #: The direct solver is chosen when its estimated memory is at most this share of the
 #: available memory (the rest covers MUMPS's workspace, the matrix and the process).
