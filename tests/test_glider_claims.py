@@ -46,8 +46,11 @@ PAPER = PAPER_OPTIONS
 def _compute():
     vacuum = GliderSweep(CONFIGURATIONS, medium="vacuum", **PAPER).run(
         VACUUM_HZ, progress=False, method="direct")
-    water = GliderSweep(CONFIGURATIONS, medium="water", **PAPER).run(
-        WATER_HZ, progress=False, method="direct")
+    # The coarse water mesh has 2.18 P2 elements per wavelength on its longest edge at
+    # 2 kHz, below the 3 the sweep asks for: it says so, and that is checked here.
+    with pytest.warns(UserWarning, match="P2 elements per wavelength at 2000 Hz in water"):
+        water = GliderSweep(CONFIGURATIONS, medium="water", **PAPER).run(
+            WATER_HZ, progress=False, method="direct")
     lumped = lumped_glider(rubber=RUBBER, buoyancy="paper", structure=ALUMINIUM)
     freq = np.asarray(VACUUM_HZ)
     lumped_accel = {c: lumped.wing_acceleration(c, freq) for c in CONFIGURATIONS}
