@@ -29,6 +29,8 @@ cache
     :func:`cached_glider_mesh`: on-disk cache keyed by parameters and gmsh version.
 hull
     Closed hull surfaces from STL/OBJ/PLY via trimesh: checks and mass properties.
+hull_fluid
+    :func:`build_hull_fluid_mesh`: a user's hull with fluid and a spherical PML around it.
 render
     :func:`render_mesh_png`: a PNG picture of a mesh's surfaces.
 
@@ -53,6 +55,7 @@ from .sizing import (
 #: The hull functions, imported on first use (``geometry.hull`` imports trimesh).
 _HULL_NAMES = ("HullError", "HullProperties", "load_hull", "check_hull", "hull_properties",
                "build_hull_mesh")
+_HULL_FLUID_NAMES = ("build_hull_fluid_mesh",)
 
 __all__ = [
     "names",
@@ -75,6 +78,7 @@ __all__ = [
     "cached_ring_mesh",
     "mesh_cache_key",
     *_HULL_NAMES,
+    *_HULL_FLUID_NAMES,
 ]
 
 
@@ -83,4 +87,8 @@ def __getattr__(name: str) -> object:
         from . import hull
 
         return getattr(hull, name)
+    if name in _HULL_FLUID_NAMES:
+        from . import hull_fluid
+
+        return getattr(hull_fluid, name)
     raise AttributeError(f"module 'geometry' has no attribute {name!r}")

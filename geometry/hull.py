@@ -18,6 +18,7 @@ import math
 import os
 import tempfile
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -234,12 +235,12 @@ def load_hull(
     mesh.apply_scale(UNITS[units])
     if fix_orientation and mesh.is_watertight and mesh.is_winding_consistent and mesh.volume < 0:
         mesh.invert()
-    _outer_and_cavities(mesh, str(path))
+    outer_and_cavities(mesh, str(path))
     check_hull(mesh, source=str(path))
     return mesh
 
 
-def _outer_and_cavities(mesh: trimesh.Trimesh, source: str
+def outer_and_cavities(mesh: trimesh.Trimesh, source: str
                         ) -> tuple[trimesh.Trimesh, list[trimesh.Trimesh]]:
     """The closed shells of ``mesh``: one outer surface (normals outward) and the inner
     surfaces of its cavities (normals into the cavity, inside the outer one's bounds).
@@ -291,6 +292,21 @@ def _surface_shells(surfaces: list[int]) -> list[list[int]]:
     return sorted(groups.values(), key=size, reverse=True)
 
 
+def add_hull_shells(outer: trimesh.Trimesh, cavities: Sequence[trimesh.Trimesh], folder: Path,
+                    remesh_surface: bool, feature_angle: float) -> list[list[int]]:
+    """Put the hull's shells into the current gmsh model as discrete surfaces (through STL
+    files in ``folder``), reparametrised at ``feature_angle`` degrees if
+    ``remesh_surface``; returns the surface tags of each closed shell, the outer first."""
+    for i, shell in enumerate([outer, *cavities]):  # one discrete surface each
+        stl = folder / f"shell{i}.stl"
+        shell.export(stl)
+        gmsh.merge(str(stl))
+    if remesh_surface:
+        gmsh.model.mesh.classifySurfaces(math.radians(feature_angle), True, True, math.pi)
+        gmsh.model.mesh.createGeometry()
+    return _surface_shells([t for _, t in gmsh.model.getEntities(2)])
+
+
 def hull_properties(mesh: trimesh.Trimesh, density: float | ElasticMedium) -> HullProperties:
     """Volume, area, mass, centre of gravity and inertia of the solid body.
 
@@ -337,23 +353,18 @@ def build_hull_mesh(
     if element_order not in (1, 2):
         raise ValueError(f"element_order={element_order!r} is not allowed: must be 1 or 2")
     check_hull(mesh)
-    outer, cavities = _outer_and_cavities(mesh, "surface")
+    outer, cavities = outer_and_cavities(mesh, "surface")
     start = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         with gmsh_session("hull"):
-            for i, shell in enumerate([outer, *cavities]):  # one discrete surface each
-                stl = Path(tmp) / f"shell{i}.stl"
-                shell.export(stl)
-                gmsh.merge(str(stl))
-            if remesh_surface:
-                gmsh.model.mesh.classifySurfaces(math.radians(angle), True, True, math.pi)
-                gmsh.model.mesh.createGeometry()
-            shells = _surface_shells([t for _, t in gmsh.model.getEntities(2)])
+            shells = add_hull_shells(outer, cavities, Path(tmp), remesh_surface, angle)
             loops = [gmsh.model.geo.addSurfaceLoop(s) for s in shells]  # the outer first
             vol = gmsh.model.geo.addVolume(loops)
             gmsh.model.geo.synchronize()
             add_physical(3, [vol], names.HULL)
             add_physical(2, shells[0], names.WET_SURFACE)
+            if cavities:  # the inner surfaces of a hollow hull, where it is loaded from
+                add_physical(2, [s for shell in shells[1:] for s in shell], names.HULL_CAVITY)
             gmsh.option.setNumber("Mesh.MeshSizeMax", mesh_size)
             gmsh.option.setNumber("Mesh.MeshSizeMin", 0.1 * mesh_size)
             gmsh.option.setNumber("Mesh.ElementOrder", element_order)

@@ -54,7 +54,10 @@ Surfaces (dimension 2), with the side their normals point *away from* in
 Hull from a surface file (:func:`geometry.hull.build_hull_mesh`)
 -----------------------------------------------------------------
 ``hull`` (volume: the solid body bounded by the user's surface) and ``wet_surface``
-(its surface, normals outward).
+(its surface, normals outward). A hollow hull adds ``hull_cavity``: the inner surfaces of
+its cavities, normals from the wall into the cavity. With a fluid
+(:func:`geometry.hull_fluid.build_hull_fluid_mesh`) also ``fluid``, ``pml``,
+``fluid_pml_interface`` and ``pml_outer`` as for the glider.
 
 Stand-alone rings (:func:`geometry.rings.build_ring_mesh`)
 ----------------------------------------------------------
@@ -85,6 +88,7 @@ __all__ = [
     "FLUID_PML_INTERFACE",
     "PML_OUTER",
     "HULL",
+    "HULL_CAVITY",
     "RING",
     "RING_INNER",
     "RING_OUTER",
@@ -125,6 +129,7 @@ PML_OUTER = "pml_outer"
 
 # --- hull from a surface file ------------------------------------------------------
 HULL = "hull"
+HULL_CAVITY = "hull_cavity"
 
 # --- stand-alone ring ---------------------------------------------------------------
 RING = "ring"
@@ -165,6 +170,7 @@ RING_SURFACES: tuple[str, ...] = (RING_INNER, RING_OUTER, RING_SIDES)
 #: here are exterior surfaces of the mesh, whose normals point outward.
 NORMAL_FROM: dict[str, tuple[str, ...]] = {
     WET_SURFACE: STRUCTURE_VOLUMES + (HULL,),
+    HULL_CAVITY: (HULL,),
     WING_FRONT: (WING,),
     DRIVE: (POWER_MODULE,),
     RING1_INNER: (POWER_MODULE,),
