@@ -31,6 +31,9 @@ hull
     Closed hull surfaces from STL/OBJ/PLY via trimesh: checks and mass properties.
 hull_fluid
     :func:`build_hull_fluid_mesh`: a user's hull with fluid and a spherical PML around it.
+hull_cad
+    :func:`build_cad_hull_mesh`: STEP, IGES or BREP hulls through OpenCASCADE, in vacuo
+    or with fluid and PML.
 render
     :func:`render_mesh_png`: a PNG picture of a mesh's surfaces.
 
@@ -56,6 +59,7 @@ from .sizing import (
 _HULL_NAMES = ("HullError", "HullProperties", "load_hull", "check_hull", "hull_properties",
                "build_hull_mesh")
 _HULL_FLUID_NAMES = ("build_hull_fluid_mesh",)
+_HULL_CAD_NAMES = ("build_cad_hull_mesh",)
 
 __all__ = [
     "names",
@@ -79,6 +83,7 @@ __all__ = [
     "mesh_cache_key",
     *_HULL_NAMES,
     *_HULL_FLUID_NAMES,
+    *_HULL_CAD_NAMES,
 ]
 
 
@@ -91,4 +96,8 @@ def __getattr__(name: str) -> object:
         from . import hull_fluid
 
         return getattr(hull_fluid, name)
+    if name in _HULL_CAD_NAMES:
+        from . import hull_cad
+
+        return getattr(hull_cad, name)
     raise AttributeError(f"module 'geometry' has no attribute {name!r}")

@@ -45,7 +45,9 @@ from .fluid import FluidDomain
 from .hull import VOLUME_TOLERANCE, add_hull_shells, check_hull, outer_and_cavities
 from .sizing import MeshSizing, fluid_element_size, sizing_preset
 
-__all__ = ["GRADING_LENGTHS", "SPHERE_VOLUME_TOLERANCE", "build_hull_fluid_mesh"]
+__all__ = ["GRADING_LENGTHS", "SPHERE_VOLUME_TOLERANCE", "build_hull_fluid_mesh", "check_fluid_domain",
+           "check_volume",
+           "filled_volume", "fluid_sizes", "set_fluid_sizes"]
 
 logger = logging.getLogger(__name__)
 
@@ -88,20 +90,73 @@ def _sphere_surfaces(centre: Sequence[float], radius: float) -> list[int]:
     return surfaces
 
 
-def _filled_volume(volume: int) -> float:
-    _, tags, _ = gmsh.model.mesh.getElements(3, volume)
-    if not len(tags) or not len(tags[0]):
-        raise GmshError(f"gmsh produced no tetrahedra in volume {volume}")
-    return float(np.sum(gmsh.model.mesh.getElementQualities(np.concatenate(tags), "volume")))
+def fluid_sizes(fluid: FluidDomain, sizing: MeshSizing) -> tuple[float, float]:
+    """Element sizes of the fluid (from its medium and ``sizing``) and of the PML, m."""
+    h_fluid = fluid_element_size(fluid.material, sizing)
+    return h_fluid, min(h_fluid, max(fluid.pml_thickness / sizing.pml_layers,
+                                     sizing.min_size))
 
 
-def _check_volume(name: str, filled: float, expected: float, tolerance: float) -> None:
+def set_fluid_sizes(hull_volumes: Sequence[int], wet_surfaces: Sequence[int],
+                    pml_volumes: Sequence[int], *, mesh_size: float, fluid_size: float,
+                    pml_size: float, element_order: int) -> None:
+    """The background size field of a hull in a fluid (module docstring): ``mesh_size`` in
+    and on the hull, graded to ``fluid_size`` over :data:`GRADING_LENGTHS` fluid elements
+    from ``wet_surfaces``, ``pml_size`` in the layer; sizes from points, curvature and
+    boundaries off."""
+    field = gmsh.model.mesh.field
+    distance = field.add("Distance")
+    field.setNumbers(distance, "SurfacesList", list(wet_surfaces))
+    field.setNumber(distance, "Sampling", 40)
+    graded = field.add("Threshold")
+    field.setNumber(graded, "InField", distance)
+    field.setNumber(graded, "SizeMin", min(mesh_size, fluid_size))
+    field.setNumber(graded, "SizeMax", fluid_size)
+    field.setNumber(graded, "DistMin", 0.0)
+    field.setNumber(graded, "DistMax", GRADING_LENGTHS * fluid_size)
+    constants = []
+    for size, volumes in ((mesh_size, hull_volumes), (pml_size, pml_volumes)):
+        constant = field.add("Constant")
+        field.setNumber(constant, "VIn", size)
+        field.setNumbers(constant, "VolumesList", list(volumes))
+        field.setNumber(constant, "IncludeBoundary", 1)
+        constants.append(constant)
+    smallest = field.add("Min")
+    field.setNumbers(smallest, "FieldsList", [graded, *constants])
+    field.setAsBackgroundMesh(smallest)
+    for option, value in (("MeshSizeExtendFromBoundary", 0), ("MeshSizeFromPoints", 0),
+                          ("MeshSizeFromCurvature", 0), ("ElementOrder", element_order)):
+        gmsh.option.setNumber(f"Mesh.{option}", value)
+
+
+def filled_volume(volumes: Sequence[int]) -> float:
+    """Volume of the tetrahedra of gmsh volumes ``volumes``, m^3."""
+    blocks = [np.concatenate(tags) for v in volumes
+              if len(tags := gmsh.model.mesh.getElements(3, v)[1]) and len(tags[0])]
+    if not blocks:
+        raise GmshError(f"gmsh produced no tetrahedra in volumes {list(volumes)}")
+    return float(np.sum(gmsh.model.mesh.getElementQualities(np.concatenate(blocks),
+                                                           "volume")))
+
+
+def check_volume(name: str, filled: float, expected: float, tolerance: float) -> None:
+    """Refuse a region whose tetrahedra fill ``filled`` m^3 where ``expected`` is due."""
     if abs(filled - expected) > tolerance * expected:
         raise GmshError(
             f"the tetrahedra of {name!r} fill {filled:.6g} m^3, it should hold "
             f"{expected:.6g} m^3 ({100 * (filled / expected - 1):+.2f} %, more than "
             f"{100 * tolerance:g} %): gmsh lost part of it; try remesh_surface=False, a "
             "smaller mesh_size or another feature_angle")
+
+
+def check_fluid_domain(fluid: FluidDomain) -> None:
+    """Refuse, by name, what is not a spherical :class:`~geometry.fluid.FluidDomain`."""
+    if not isinstance(fluid, FluidDomain):
+        raise ValueError(f"fluid of type {type(fluid).__name__} is not allowed: must be a "
+                         "geometry.FluidDomain")
+    if fluid.shape != "sphere":
+        raise ValueError(f"fluid.shape={fluid.shape!r} is not allowed: a hull's fluid domain "
+                         "is a sphere")
 
 
 def build_hull_fluid_mesh(
@@ -153,20 +208,14 @@ def build_hull_fluid_mesh(
     angle = check.in_interval("feature_angle", feature_angle, 0.0, 180.0, closed_low=False)
     if element_order not in (1, 2):
         raise ValueError(f"element_order={element_order!r} is not allowed: must be 1 or 2")
-    if not isinstance(fluid, FluidDomain):
-        raise ValueError(f"fluid of type {type(fluid).__name__} is not allowed: must be a "
-                         "geometry.FluidDomain")
-    if fluid.shape != "sphere":
-        raise ValueError(f"fluid.shape={fluid.shape!r} is not allowed: a hull's fluid domain "
-                         "is a sphere")
+    check_fluid_domain(fluid)
     preset = sizing_preset(sizing)
     check_hull(hull)
     outer, cavities = outer_and_cavities(hull, "surface")
     lower, upper = (tuple(float(v) for v in b) for b in hull.bounds)
     centre, radius = fluid.sphere(lower, upper)  # type: ignore[arg-type]
     thickness = fluid.pml_thickness
-    h_fluid = fluid_element_size(fluid.material, preset)
-    h_pml = min(h_fluid, max(thickness / preset.pml_layers, preset.min_size))
+    h_fluid, h_pml = fluid_sizes(fluid, preset)
     start = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp, gmsh_session("hull_fluid"):
         shells = add_hull_shells(outer, cavities, Path(tmp), remesh_surface, angle)
@@ -188,41 +237,19 @@ def build_hull_fluid_mesh(
         add_physical(2, interface, names.FLUID_PML_INTERFACE)
         add_physical(2, boundary, names.PML_OUTER)
 
-        field = gmsh.model.mesh.field
-        distance = field.add("Distance")
-        field.setNumbers(distance, "SurfacesList", shells[0])
-        field.setNumber(distance, "Sampling", 40)
-        graded = field.add("Threshold")
-        field.setNumber(graded, "InField", distance)
-        field.setNumber(graded, "SizeMin", min(mesh_size, h_fluid))
-        field.setNumber(graded, "SizeMax", h_fluid)
-        field.setNumber(graded, "DistMin", 0.0)
-        field.setNumber(graded, "DistMax", GRADING_LENGTHS * h_fluid)
-        in_hull = field.add("Constant")
-        field.setNumber(in_hull, "VIn", mesh_size)
-        field.setNumbers(in_hull, "VolumesList", [hull_volume])
-        field.setNumber(in_hull, "IncludeBoundary", 1)
-        in_pml = field.add("Constant")
-        field.setNumber(in_pml, "VIn", h_pml)
-        field.setNumbers(in_pml, "VolumesList", [pml_volume])
-        field.setNumber(in_pml, "IncludeBoundary", 1)
-        smallest = field.add("Min")
-        field.setNumbers(smallest, "FieldsList", [graded, in_hull, in_pml])
-        field.setAsBackgroundMesh(smallest)
-        for option, value in (("MeshSizeExtendFromBoundary", 0), ("MeshSizeFromPoints", 0),
-                              ("MeshSizeFromCurvature", 0), ("ElementOrder", element_order)):
-            gmsh.option.setNumber(f"Mesh.{option}", value)
+        set_fluid_sizes([hull_volume], shells[0], [pml_volume], mesh_size=mesh_size,
+                        fluid_size=h_fluid, pml_size=h_pml, element_order=element_order)
         gmsh.model.mesh.generate(3)
         gmsh.model.mesh.setOrder(element_order)
 
         shell_volume = 4.0 / 3.0 * math.pi * ((radius + thickness) ** 3 - radius ** 3)
-        _check_volume(names.HULL, _filled_volume(hull_volume), float(hull.volume),
-                      VOLUME_TOLERANCE)
-        _check_volume(names.FLUID, _filled_volume(fluid_volume),
-                      4.0 / 3.0 * math.pi * radius ** 3 - float(outer.volume),
-                      SPHERE_VOLUME_TOLERANCE)
-        _check_volume(names.PML, _filled_volume(pml_volume), shell_volume,
-                      SPHERE_VOLUME_TOLERANCE)
+        check_volume(names.HULL, filled_volume([hull_volume]), float(hull.volume),
+                     VOLUME_TOLERANCE)
+        check_volume(names.FLUID, filled_volume([fluid_volume]),
+                     4.0 / 3.0 * math.pi * radius ** 3 - float(outer.volume),
+                     SPHERE_VOLUME_TOLERANCE)
+        check_volume(names.PML, filled_volume([pml_volume]), shell_volume,
+                     SPHERE_VOLUME_TOLERANCE)
         out = write_msh(path)
     logger.info("hull, fluid (R = %.3g m, h = %.3g m) and PML (%.3g m) mesh %s written in "
                 "%.2f s", radius, h_fluid, thickness, out, time.perf_counter() - start)

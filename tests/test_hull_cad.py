@@ -1,0 +1,131 @@
+"""Hulls from CAD files (``geometry.hull_cad.build_cad_hull_mesh``).
+
+The CAD files are made as a hull designer's tool writes them: with OpenCASCADE (through
+gmsh, in millimetres, the STEP default), a capsule of radius 95 mm and 900 mm between the
+centres of its hemispherical ends, a hull of another radius, length and nose than the
+built-in glider's. Exact: its volume ``pi r^2 L + 4/3 pi r^3`` = 0.029109 m^3 and its
+extent in metres (the file is in millimetres: the importer converts). The straight-sided
+mesh's volume is within 2 % of it (the builder's own check, ``VOLUME_TOLERANCE``;
+measured -0.67 % at 20 mm elements, in vacuo and in water; -1.5 % at 30 mm).
+"""
+
+from __future__ import annotations
+
+import math
+
+import gmsh
+import numpy as np
+import pytest
+
+from geometry import FluidDomain, names
+from geometry.hull import HullError
+from geometry.hull_cad import build_cad_hull_mesh
+from vibroacoustic.materials import WATER
+from vibroacoustic.mesh import load_mesh
+
+R_MM, L_MM = 95.0, 900.0
+VOLUME = math.pi * (R_MM / 1e3) ** 2 * L_MM / 1e3 + 4 / 3 * math.pi * (R_MM / 1e3) ** 3
+
+
+def _write_step(path, build):
+    gmsh.initialize()
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.model.add("cad")
+        build(gmsh.model.occ)
+        gmsh.model.occ.synchronize()
+        gmsh.write(str(path))
+    finally:
+        gmsh.finalize()
+    return path
+
+
+def _capsule(occ):
+    body = occ.addCylinder(0, 0, 0, L_MM, 0, 0, R_MM)
+    occ.fuse([(3, body)], [(3, occ.addSphere(0, 0, 0, R_MM)),
+                           (3, occ.addSphere(L_MM, 0, 0, R_MM))])
+
+
+@pytest.fixture(scope="module")
+def capsule_step(tmp_path_factory):
+    return _write_step(tmp_path_factory.mktemp("cad") / "capsule.step", _capsule)
+
+
+def _tet_volume(mesh, elements):
+    p = mesh.p[:, mesh.t[:4, elements]]
+    e = p[:, 1:] - p[:, :1]
+    return float(np.sum(np.abs(np.einsum("in,in->n", e[:, 0], np.cross(e[:, 1], e[:, 2],
+                                                                       axis=0))) / 6))
+
+
+def test_a_step_hull_in_millimetres_is_meshed_in_metres(capsule_step, tmp_path):
+    mesh = load_mesh(build_cad_hull_mesh(capsule_step, tmp_path / "vacuo.msh",
+                                         mesh_size=0.02))
+    assert set(mesh.subdomains) >= {names.HULL} and names.WET_SURFACE in mesh.boundaries
+    # the faceted ends' tips need not be nodes: 1 mm (the sagitta of 20 mm chords on r =
+    # 95 mm is 0.53 mm; measured 0.38 mm)
+    np.testing.assert_allclose(mesh.p.min(axis=1), [-0.095, -0.095, -0.095], atol=1e-3)
+    np.testing.assert_allclose(mesh.p.max(axis=1), [0.995, 0.095, 0.095], atol=1e-3)
+    assert _tet_volume(mesh, mesh.subdomains[names.HULL]) == pytest.approx(VOLUME, rel=0.02)
+
+
+def test_a_step_hull_in_water_gets_its_fluid_and_layer(capsule_step, tmp_path):
+    fluid = FluidDomain(WATER)
+    mesh = load_mesh(build_cad_hull_mesh(capsule_step, tmp_path / "water.msh",
+                                         mesh_size=0.02, fluid=fluid))
+    assert set(mesh.subdomains) >= {names.HULL, names.FLUID, names.PML}
+    assert set(mesh.boundaries) >= {names.WET_SURFACE, names.FLUID_PML_INTERFACE,
+                                    names.PML_OUTER}
+    _, radius = fluid.sphere((-0.095, -0.095, -0.095), (0.995, 0.095, 0.095))
+    assert _tet_volume(mesh, mesh.subdomains[names.HULL]) == pytest.approx(VOLUME, rel=0.02)
+    assert _tet_volume(mesh, mesh.subdomains[names.FLUID]) == pytest.approx(
+        4 / 3 * math.pi * radius ** 3 - VOLUME, rel=0.05)
+    # the wet surface is the hull's whole outer surface: its area is the capsule's
+    wet = mesh.boundaries[names.WET_SURFACE]
+    corners = mesh.p[:, mesh.facets[:, wet]]
+    area = 0.5 * np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0],
+                                         corners[:, 2] - corners[:, 0], axis=0), axis=0).sum()
+    exact_area = 2 * math.pi * 0.095 * 0.9 + 4 * math.pi * 0.095 ** 2
+    assert area == pytest.approx(exact_area, rel=0.02)
+
+
+def _surface_only(occ):
+    occ.addRectangle(0, 0, 0, 500, 100)
+
+
+def _hollow(occ):
+    occ.cut([(3, occ.addSphere(0, 0, 0, 100))], [(3, occ.addSphere(0, 0, 0, 90))])
+
+
+def _tiny(occ):  # a hull drawn in metres in a file that says millimetres
+    occ.addBox(0, 0, 0, 1.1, 0.19, 0.19)
+
+
+@pytest.mark.parametrize("build, kwargs, error, match", [
+    (_surface_only, {}, HullError, "holds no solid"),
+    (_tiny, {}, HullError, "outside the plausible range"),
+    (_hollow, {"fluid": FluidDomain(WATER)}, HullError, "has an inner void"),
+    (_capsule, {"mesh_size": -1.0}, ValueError, "mesh_size=-1.0 is not allowed"),
+    (_capsule, {"fluid": FluidDomain(WATER, shape="box")}, ValueError, "fluid.shape='box'"),
+])
+def test_bad_cad_input_is_named(tmp_path, build, kwargs, error, match):
+    step = _write_step(tmp_path / "bad.step", build)
+    with pytest.raises(error, match=match):
+        build_cad_hull_mesh(step, tmp_path / "x.msh", **{"mesh_size": 0.03, **kwargs})
+    assert not (tmp_path / "x.msh").exists()
+
+
+def test_wrong_files_are_named(tmp_path):
+    with pytest.raises(ValueError, match=r"source='hull\.stl' is not allowed: must end in"):
+        build_cad_hull_mesh("hull.stl", tmp_path / "x.msh", mesh_size=0.03)
+    with pytest.raises(FileNotFoundError, match="No such file"):
+        build_cad_hull_mesh(tmp_path / "missing.step", tmp_path / "x.msh", mesh_size=0.03)
+
+
+def test_a_hollow_step_hull_is_meshed_in_vacuo(tmp_path):
+    """A pressure hull exported as one solid with an inner void (a spherical shell, radii
+    100 and 90 mm): the wall alone is meshed, its volume within 2 % of the exact."""
+    step = _write_step(tmp_path / "hollow.step", _hollow)
+    mesh = load_mesh(build_cad_hull_mesh(step, tmp_path / "hollow.msh", mesh_size=0.01))
+    exact = 4 / 3 * math.pi * (0.1 ** 3 - 0.09 ** 3)
+    assert _tet_volume(mesh, mesh.subdomains[names.HULL]) == pytest.approx(exact, rel=0.02)
