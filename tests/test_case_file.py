@@ -90,6 +90,12 @@ def test_example_through_cli_matches_the_exact_shell(folder, tmp_path):
             1.0, abs=5e-3)
     meta = json.loads((out / "metadata.json").read_text())
     assert meta["case"]["name"] == "shell_in_water"
+    # what the tetrahedra hold: the curved mesh's shell against 4/3 pi (a^3 - (a-h)^3),
+    # measured -1.5e-4; its centre of mass at the origin to 4e-7 m
+    shell = meta["structure"]["parts"]["shell"]
+    assert shell["volume_m3"] == pytest.approx(4 / 3 * np.pi * (A ** 3 - (A - H) ** 3), rel=1e-3)
+    assert shell["mass_kg"] == pytest.approx(shell["volume_m3"] * ALUMINIUM.density, rel=1e-12)
+    np.testing.assert_allclose(meta["structure"]["centre_of_mass_m"], 0.0, atol=1e-5)
     assert meta["case"]["input"]["medium"]["kind"] == "water"
     assert meta["mesh"]["n_elements"] > 0 and meta["mesh"]["cell_type"] == "MeshTet2"
     assert meta["dofs"]["unknowns"] == meta["dofs"]["structure"] + meta["dofs"]["fluid"]

@@ -13,7 +13,7 @@ import dataclasses
 import logging
 import math
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -338,12 +338,6 @@ def _check_points(acoustic: AcousticModel, labels: Iterable[str], points: np.nda
                             "fluid/PML interface")
 
 
-def _quadratic_nodes(mesh, volumes: Sequence[str]) -> int:
-    """Nodes of the quadratic elements on ``volumes``: their vertices and edges."""
-    elements = np.concatenate([np.asarray(mesh.subdomains[v]) for v in volumes])
-    return int(np.unique(mesh.t[:, elements]).size + np.unique(mesh.t2e[:, elements]).size)
-
-
 def _check_size(case: Case, mesh) -> None:
     """Refuse, before assembly, a case whose factorisation cannot fit this machine.
 
@@ -361,11 +355,13 @@ def _check_size(case: Case, mesh) -> None:
     )
     from ..solve.memory import available_memory_bytes, out_of_core_folder, out_of_core_free_bytes
 
-    solid = 3 * _quadratic_nodes(mesh, [m.volume for m in case.materials]) \
+    from ..mesh import node_count
+
+    solid = 3 * node_count(mesh, [m.volume for m in case.materials], 2) \
         if case.materials else 0
     fluid_volumes = [] if case.fluid is None else list(case.fluid.volumes)
     fluid_volumes += [] if case.pml is None else list(case.pml.volumes)
-    fluid = _quadratic_nodes(mesh, fluid_volumes) if fluid_volumes else 0
+    fluid = node_count(mesh, fluid_volumes, 2) if fluid_volumes else 0
     n = solid + fluid
     if n == 0:
         return

@@ -124,6 +124,25 @@ def solve_case(case_or_path: Case | str | Path, out_dir: str | Path | None = Non
     return CaseResult(case.name, freqs, columns, metadata, paths)
 
 
+def _mass_properties(model: CaseModel) -> dict[str, Any]:
+    """Volume, mass and centre of mass of each solid volume group and of the whole
+    structure, from the mesh (quadrature on its geometry, curved or not): what the
+    tetrahedra hold, to compare with the CAD's values."""
+    from ..mesh import subdomain_centroids, subdomain_volumes
+
+    if not model.case.materials:
+        return {}
+    volumes, centroids = subdomain_volumes(model.mesh), subdomain_centroids(model.mesh)
+    names = [m.volume for m in model.case.materials]
+    volume = np.array([volumes[n] for n in names])
+    mass = volume * np.array([m.material.density for m in model.case.materials])
+    centre = np.array([centroids[n] for n in names])  # (parts, 3)
+    parts = {n: {"volume_m3": float(v), "mass_kg": float(w), "centre_of_mass_m": c.tolist()}
+             for n, v, w, c in zip(names, volume, mass, centre)}
+    return {"parts": parts, "volume_m3": float(volume.sum()), "mass_kg": float(mass.sum()),
+            "centre_of_mass_m": (mass @ centre / mass.sum()).tolist()}
+
+
 def _metadata(model: CaseModel, freqs: np.ndarray, solver_meta: dict[str, Any],
               names: Sequence[str]) -> dict[str, Any]:
     """``metadata.json`` but for the wall time."""
@@ -141,6 +160,7 @@ def _metadata(model: CaseModel, freqs: np.ndarray, solver_meta: dict[str, Any],
                  "volumes": {k: int(len(v)) for k, v in mesh.subdomains.items()},
                  "surfaces": {k: int(len(v)) for k, v in mesh.boundaries.items()},
                  "load_time_s": round(model.mesh_time_s, 4)},
+        "structure": _mass_properties(model),
         "model": {"kind": model.kind,
                   "medium": case.medium.kind,
                   "fluid": None if case.medium.fluid is None

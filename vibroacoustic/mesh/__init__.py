@@ -14,7 +14,13 @@ resolution
 """
 
 from .loader import MeshTagError, facet_sides, load_mesh, mesh_from_meshio, orient_facets
-from .measures import boundary_areas, interface_is_conforming, node_count, subdomain_volumes
+from .measures import (
+    boundary_areas,
+    interface_is_conforming,
+    node_count,
+    subdomain_centroids,
+    subdomain_volumes,
+)
 from .resolution import ELEMENTS_PER_WAVELENGTH, MeshResolution, longest_edges, mesh_resolution
 
 __all__ = [
@@ -24,6 +30,7 @@ __all__ = [
     "orient_facets",
     "facet_sides",
     "subdomain_volumes",
+    "subdomain_centroids",
     "boundary_areas",
     "interface_is_conforming",
     "node_count",

@@ -13,7 +13,8 @@ from skfem.element import ElementTetP0
 
 from .loader import facet_sides
 
-__all__ = ["subdomain_volumes", "boundary_areas", "interface_is_conforming", "node_count"]
+__all__ = ["subdomain_volumes", "subdomain_centroids", "boundary_areas",
+           "interface_is_conforming", "node_count"]
 
 
 def _intorder(mesh: MeshTet1) -> int:
@@ -25,6 +26,19 @@ def subdomain_volumes(mesh: MeshTet1) -> dict[str, float]:
     basis = Basis(mesh, ElementTetP0(), intorder=_intorder(mesh))
     per_element = np.asarray(basis.dx).sum(axis=1)
     return {name: float(per_element[idx].sum()) for name, idx in (mesh.subdomains or {}).items()}
+
+
+def subdomain_centroids(mesh: MeshTet1) -> dict[str, tuple[float, float, float]]:
+    """Centroid of each named subdomain, m: ``int x dV / int dV`` by the same quadrature."""
+    basis = Basis(mesh, ElementTetP0(), intorder=_intorder(mesh))
+    dx = np.asarray(basis.dx)  # (elements, points)
+    x = np.asarray(basis.global_coordinates())  # (3, elements, points)
+    out = {}
+    for name, idx in (mesh.subdomains or {}).items():
+        weights = dx[idx]
+        moment = np.einsum("ijk,jk->i", x[:, idx], weights)
+        out[name] = tuple(float(v) for v in moment / weights.sum())
+    return out  # type: ignore[return-value]
 
 
 def boundary_areas(mesh: MeshTet1) -> dict[str, float]:
