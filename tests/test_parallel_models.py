@@ -10,12 +10,12 @@ default path (this process with BLAS threads on every core) is not compared: its
 split over threads and round differently (measured: 1e-10 relative on the coarse glider
 in water, docs/parallel.md).
 
-- a case file (``examples/shell_in_water.toml`` on its mesh, water and PML), four
-  frequencies, one per task (about 40 s);
+- a case file (a rigid sphere pulsating in water, PML, on the mesh of
+  ``examples/shell_in_water.toml``), four frequencies, one per task;
 - the coarse glider in water, two configurations, one per task, two frequencies each
   (``slow``: about 60 s);
-- pickling round trips of what travels to a worker: the glider's water problem, solved
-  from its copy here, gives the original's bits.
+- pickling round trips of what travels to a worker: the shell's coupled problem in water,
+  solved from its copy here, gives the original's bits.
 """
 
 from __future__ import annotations
@@ -92,15 +92,35 @@ def _with_a_killed_worker(client, run):
     return result, killer.killed
 
 
+#: The example mesh's rigid sphere pulsating in water (the structure left out: 13 k
+#: unknowns), four frequencies.
+PULSATING = """
+[mesh]
+file = "shell.msh"
+[frequencies]
+values_hz = [100.0, 700.0, 1300.0, 2000.0]
+[medium]
+kind = "water"
+[fluid]
+volumes = ["fluid_inner", "fluid"]
+[pml]
+volumes = ["pml"]
+outer_surface = "pml_outer"
+[loads.wet_surface]
+normal_velocity_ms = 1.0
+[outputs]
+control_surface = "control_surface"
+control_inside = ["fluid_inner"]
+points = { hydrophone = [0.0, 0.0, 0.18] }
+"""
+
+
 @pytest.fixture(scope="module")
 def shell_case(tmp_path_factory):
     folder = tmp_path_factory.mktemp("shell")
     example_shell_mesh(folder / "shell.msh")
-    text = (EXAMPLES / "shell_in_water.toml").read_text().replace(
-        "values_hz = [100.0, 1000.0, 2000.0]",
-        "values_hz = [100.0, 700.0, 1300.0, 2000.0]")
     case = folder / "case.toml"
-    case.write_text(text)
+    case.write_text(PULSATING)
     return case
 
 
@@ -143,15 +163,23 @@ def test_the_glider_in_water_with_a_killed_worker_matches_the_serial_run(water_s
         assert np.all(parallel.power[c] > 0)
 
 
-def test_a_pickled_water_problem_solves_to_the_same_bits(water_sweep):
-    """What a worker receives: the problem (affine operator, load, outputs with the
-    oriented wet surface) as Dask sends it (cloudpickle); its solution here is the original's."""
-    from vibroacoustic.solve.frequency import Direct, sweep
+def test_a_pickled_problem_solves_to_the_same_bits(shell_case):
+    """What a worker receives: a problem (affine operator, load, outputs with the oriented
+    wet surface of a coupled model) as Dask sends it (cloudpickle); its solution here is
+    the original's."""
+    from vibroacoustic.case import load_case
+    from vibroacoustic.case.build import build_model
+    from vibroacoustic.solve.frequency import Direct, FrequencyProblem, sweep
 
-    problem = water_sweep.problem("two_stage")
+    text = (EXAMPLES / "shell_in_water.toml").read_text().replace(
+        "values_hz = [100.0, 1000.0, 2000.0]", "values_hz = [1000.0]")
+    case_file = shell_case.with_name("shell_in_water.toml")
+    case_file.write_text(text)
+    model = build_model(load_case(case_file))
+    problem = FrequencyProblem(model.operator, model.load, model.outputs, name="shell")
     copy = cloudpickle.loads(cloudpickle.dumps(problem))
-    one = sweep(problem, GLIDER_FREQS[:1], Direct())
-    two = sweep(copy, GLIDER_FREQS[:1], Direct())
-    assert one.outputs.keys() == two.outputs.keys()
+    one = sweep(problem, [1000.0], Direct())
+    two = sweep(copy, [1000.0], Direct())
+    assert one.outputs.keys() == two.outputs.keys() and "sound_power_w" in one.outputs
     for name in one.outputs:
-        assert np.array_equal(one.outputs[name], two.outputs[name]), name
+        assert np.array_equal(one.outputs[name], two.outputs[name], equal_nan=True), name

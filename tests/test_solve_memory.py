@@ -35,7 +35,23 @@ def test_returns_positive_int():
 
 def test_one_probe_for_the_iterative_path():
     assert iterative_probe is memory.available_memory_bytes
-    assert memory.__all__ == ["available_memory_bytes"]
+    assert memory.__all__ == ["available_memory_bytes", "out_of_core_folder",
+                              "out_of_core_free_bytes"]
+
+
+def test_out_of_core_folder_follows_mumps(monkeypatch, tmp_path):
+    """MUMPS writes its out-of-core factors to $MUMPS_OOC_TMPDIR, else /tmp; the free
+    space reported is that folder's."""
+    import shutil
+
+    monkeypatch.delenv("MUMPS_OOC_TMPDIR", raising=False)
+    assert memory.out_of_core_folder() == "/tmp"
+    monkeypatch.setenv("MUMPS_OOC_TMPDIR", str(tmp_path))
+    assert memory.out_of_core_folder() == str(tmp_path)
+    free = memory.out_of_core_free_bytes()
+    assert abs(free - shutil.disk_usage(tmp_path).free) < 2 ** 30  # other writers
+    monkeypatch.setenv("MUMPS_OOC_TMPDIR", str(tmp_path / "missing"))
+    assert memory.out_of_core_free_bytes() == 0
 
 
 def test_psutil_first(monkeypatch):
