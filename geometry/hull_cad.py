@@ -47,6 +47,10 @@ __all__ = ["CAD_SUFFIXES", "MILLIMETRE_SUFFIXES", "build_cad_hull_mesh"]
 
 logger = logging.getLogger(__name__)
 
+#: What to try when a region of a CAD hull is refused: straight sides cut off curved
+#: surfaces (2.7 % of a capsule of radius 95 mm at 40 mm elements).
+CAD_HINT = "use a smaller mesh_size, or element_order=2 (curved elements follow the CAD)"
+
 #: File name endings read by :func:`build_cad_hull_mesh`.
 CAD_SUFFIXES = (".step", ".stp", ".iges", ".igs", ".brep")
 
@@ -192,15 +196,16 @@ def build_cad_hull_mesh(
         if scale != 1.0:  # the nodes to metres (the CAD stays as read)
             gmsh.model.mesh.affineTransform([scale, 0, 0, 0, 0, scale, 0, 0, 0, 0, scale, 0])
 
-        check_volume(names.HULL, filled_volume(hull_volumes), cad_volume, VOLUME_TOLERANCE)
+        check_volume(names.HULL, filled_volume(hull_volumes), cad_volume, VOLUME_TOLERANCE,
+                     CAD_HINT)
         if fluid is not None:
             outer = radius + fluid.pml_thickness
             check_volume(names.FLUID, filled_volume(fluid_volumes),
                          4.0 / 3.0 * math.pi * radius ** 3 - cad_volume,
-                         SPHERE_VOLUME_TOLERANCE)
+                         SPHERE_VOLUME_TOLERANCE, CAD_HINT)
             check_volume(names.PML, filled_volume(pml_volumes),
                          4.0 / 3.0 * math.pi * (outer ** 3 - radius ** 3),
-                         SPHERE_VOLUME_TOLERANCE)
+                         SPHERE_VOLUME_TOLERANCE, CAD_HINT)
         out = write_msh(path)
     logger.info("CAD hull %s (%d solid(s), %.4g m^3) meshed into %s in %.2f s", source,
                 len(hull_volumes), cad_volume, out, time.perf_counter() - start)

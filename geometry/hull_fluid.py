@@ -130,23 +130,32 @@ def set_fluid_sizes(hull_volumes: Sequence[int], wet_surfaces: Sequence[int],
 
 
 def filled_volume(volumes: Sequence[int]) -> float:
-    """Volume of the tetrahedra of gmsh volumes ``volumes``, m^3."""
-    blocks = [np.concatenate(tags) for v in volumes
-              if len(tags := gmsh.model.mesh.getElements(3, v)[1]) and len(tags[0])]
-    if not blocks:
+    """Volume of the elements of gmsh volumes ``volumes``, m^3: Gauss quadrature of the
+    Jacobian, so that curved (order-2) elements count their curved volume."""
+    total, found = 0.0, False
+    for v in volumes:
+        for element_type in gmsh.model.mesh.getElementTypes(3, v):
+            points, weights = gmsh.model.mesh.getIntegrationPoints(element_type, "Gauss4")
+            _, determinants, _ = gmsh.model.mesh.getJacobians(element_type, points, tag=v)
+            total += float(np.sum(np.reshape(determinants, (-1, len(weights))) @ weights))
+            found = True
+    if not found:
         raise GmshError(f"gmsh produced no tetrahedra in volumes {list(volumes)}")
-    return float(np.sum(gmsh.model.mesh.getElementQualities(np.concatenate(blocks),
-                                                           "volume")))
+    return total
 
 
-def check_volume(name: str, filled: float, expected: float, tolerance: float) -> None:
+#: What to try when a surface hull's region is refused by :func:`check_volume`.
+SURFACE_HINT = "try remesh_surface=False, a smaller mesh_size or another feature_angle"
+
+
+def check_volume(name: str, filled: float, expected: float, tolerance: float,
+                 hint: str = SURFACE_HINT) -> None:
     """Refuse a region whose tetrahedra fill ``filled`` m^3 where ``expected`` is due."""
     if abs(filled - expected) > tolerance * expected:
         raise GmshError(
             f"the tetrahedra of {name!r} fill {filled:.6g} m^3, it should hold "
             f"{expected:.6g} m^3 ({100 * (filled / expected - 1):+.2f} %, more than "
-            f"{100 * tolerance:g} %): gmsh lost part of it; try remesh_surface=False, a "
-            "smaller mesh_size or another feature_angle")
+            f"{100 * tolerance:g} %): {hint}")
 
 
 def check_fluid_domain(fluid: FluidDomain) -> None:

@@ -129,3 +129,90 @@ def test_a_hollow_step_hull_is_meshed_in_vacuo(tmp_path):
     mesh = load_mesh(build_cad_hull_mesh(step, tmp_path / "hollow.msh", mesh_size=0.01))
     exact = 4 / 3 * math.pi * (0.1 ** 3 - 0.09 ** 3)
     assert _tet_volume(mesh, mesh.subdomains[names.HULL]) == pytest.approx(exact, rel=0.02)
+
+
+CAD_CASE = """
+[mesh]
+file = "capsule_water.msh"
+[mesh.build]
+hull = "capsule.step"
+mesh_size = 0.04
+sizing = "coarse"
+element_order = 2          # curved: straight sides at 40 mm would cut off 2.7 % of it
+[frequencies]
+values_hz = [200.0]
+[medium]
+kind = "water"
+[materials.hull]
+preset = "aluminium"
+[fluid]
+volumes = ["fluid"]
+wet_surface = "wet_surface"
+[pml]
+volumes = ["pml"]
+outer_surface = "pml_outer"
+[loads.wet_surface]
+pressure_pa = 1.0
+[outputs]
+responses = ["wet_surface"]
+"""
+
+
+def test_a_case_file_meshes_its_cad_hull_in_water(capsule_step, tmp_path):
+    """One case file, no mesh made beforehand: ``[mesh.build]`` meshes the STEP hull, the
+    water and the PML; the fluid's centre is the sphere's; the mesh is built once and
+    rebuilt when an input changes; the structure's volume in the metadata is the CAD's."""
+    from vibroacoustic.case import load_case, solve_case
+
+    (tmp_path / "capsule.step").write_bytes(capsule_step.read_bytes())
+    path = tmp_path / "case.toml"
+    path.write_text(CAD_CASE)
+    case = load_case(path)
+    record = tmp_path / "capsule_water.msh.build.json"
+    assert case.fluid.centre == pytest.approx((0.45, 0.0, 0.0), abs=1e-6)
+    built_at = record.stat().st_mtime_ns
+    result = solve_case(load_case(path))  # the record is current: not rebuilt
+    assert record.stat().st_mtime_ns == built_at
+    assert result.metadata["structure"]["volume_m3"] == pytest.approx(VOLUME, rel=1e-3)
+    build = result.metadata["mesh"]["build"]
+    assert build["element_order"] == 2 and build["sphere"]["radius"] > 0.5
+    assert result.columns["sound_power_w"][0] > 0
+    path.write_text(CAD_CASE.replace("mesh_size = 0.04", "mesh_size = 0.05"))
+    load_case(path)
+    assert record.stat().st_mtime_ns != built_at
+
+
+@pytest.mark.parametrize("change, match", [
+    (('hull = "capsule.step"', 'hull = "capsule.txt"'), r"mesh\.build\.hull='.*capsule\.txt' "
+     r"is not allowed: must end in one of"),
+    (('mesh_size = 0.04', 'mesh_size = 0.04\nunits = "mm"'),
+     r"mesh\.build\.units is not allowed with a \.step file"),
+    (('mesh_size = 0.04', 'mesh_size = 0.04\nremesh_surface = true'),
+     r"mesh\.build\.remesh_surface is not allowed with a CAD file"),
+    (('mesh_size = 0.04', 'mesh_size = -0.04'), r"mesh\.build\.mesh_size=-0\.04 is not allowed"),
+    (('sizing = "coarse"', 'sizing = "rough"'), r"mesh\.build\.sizing='rough' is not allowed"),
+    (('mesh_size = 0.04', 'mesh_size = 0.04\nshape = "box"'), r"mesh\.build\.shape: unknown key"),
+    (('hull = "capsule.step"', 'hull = "missing.step"'),
+     r"mesh\.build\.hull: '.*missing\.step' does not exist"),
+])
+def test_a_bad_mesh_build_is_named(capsule_step, tmp_path, change, match):
+    from vibroacoustic.case import CaseError, load_case
+
+    (tmp_path / "capsule.step").write_bytes(capsule_step.read_bytes())
+    path = tmp_path / "case.toml"
+    path.write_text(CAD_CASE.replace(*change))
+    with pytest.raises(CaseError, match=match):
+        load_case(path)
+    assert not (tmp_path / "capsule_water.msh").exists()
+
+
+def test_a_vacuum_case_builds_no_fluid(capsule_step, tmp_path):
+    from vibroacoustic.case import CaseError, load_case
+
+    (tmp_path / "capsule.step").write_bytes(capsule_step.read_bytes())
+    path = tmp_path / "case.toml"
+    vacuum = CAD_CASE.replace('kind = "water"', 'kind = "vacuum"')
+    path.write_text(vacuum)
+    with pytest.raises(CaseError, match=r"mesh\.build\.sizing is not allowed with "
+                       r"medium\.kind='vacuum'"):
+        load_case(path)

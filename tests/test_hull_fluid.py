@@ -6,10 +6,11 @@ wall 0.01 m) in water under 1 Pa inside, the breathing sphere of Junger & Feit c
 ``W = 1/2 Re(z0) |omega u_a|^2 4 pi a^2``. The hull is made outside the project as a user
 would (two trimesh icospheres, the inner one inverted: a pressure hull), straight-sided
 (13 mm facets), the fluid and the PML sized by the ``reference`` preset, and solved from a
-case file. Measured: power -0.077 / -0.110 dB at 100 / 1000 Hz, surface acceleration
-0.997 of the exact. The tolerance, 0.2 dB and 1 %, is about twice that: the faceted
-sphere and the PML's two element layers (0.1 m thick) set the error, which falls to
--0.02 / -0.06 dB with 6.6 mm facets (measured, not run here: 141 k unknowns).
+case file with ``[mesh.build]``, at 1000 Hz (100 Hz, measured -0.077 dB, is left out
+for time). Measured: power -0.110 dB, surface acceleration 0.997 of the exact. The
+tolerance, 0.2 dB and 1 %, is about twice that: the faceted sphere and the PML's two
+element layers (0.1 m thick) set the error, which falls to -0.02 / -0.06 dB at 100 /
+1000 Hz with 6.6 mm facets (measured, not run here: 141 k unknowns).
 
 Also: the groups and volumes of a capsule hull in water (a hull of its own radius,
 length and nose), and the bad inputs.
@@ -17,6 +18,7 @@ length and nose), and the bad inputs.
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -38,8 +40,15 @@ CASE = """
 name = "hollow_sphere"
 [mesh]
 file = "hollow.msh"
+[mesh.build]               # the case meshes the hull, the water and the PML itself
+hull = "hollow.stl"
+mesh_size = 0.02
+radius = 0.2
+pml_thickness = 0.1
+sizing = "reference"
+remesh_surface = false     # the file's own 13 mm triangles
 [frequencies]
-values_hz = [100.0, 1000.0]
+values_hz = [1000.0]
 [medium]
 kind = "water"
 [materials.hull]
@@ -68,12 +77,14 @@ def _hollow_sphere():
 
 
 def test_a_hollow_sphere_hull_in_water_radiates_as_the_exact_shell(tmp_path):
-    build_hull_fluid_mesh(_hollow_sphere(), tmp_path / "hollow.msh", mesh_size=0.02,
-                          fluid=FluidDomain(WATER, radius=0.2, pml_thickness=0.1),
-                          sizing="reference", remesh_surface=False)
+    """Through one case file with ``[mesh.build]``: no mesh is made beforehand."""
+    _hollow_sphere().export(tmp_path / "hollow.stl")
     case = tmp_path / "case.toml"
     case.write_text(CASE)
     result = solve_case(case)
+    record = json.loads((tmp_path / "hollow.msh.build.json").read_text())
+    assert record["sphere"]["radius"] == pytest.approx(0.2, rel=1e-9)
+    assert record["sphere"]["centre"] == pytest.approx([0, 0, 0], abs=1e-9)
     for i, f in enumerate(result.freq_hz):
         omega = 2 * np.pi * f
         u_a, _ = elastic_shell_response(

@@ -393,7 +393,7 @@ def build_model(case: Case, start: float | None = None) -> CaseModel:
     from ..system import AffineLoad
 
     start = time.perf_counter() if start is None else start
-    mesh = _load_mesh(case)
+    mesh = _load_mesh(case)  # (a case with [mesh.build] was meshed by load_case)
     mesh_time = time.perf_counter() - start
     _, _, pml_radii = _check_mesh(case, mesh)
     _check_size(case, mesh)

@@ -26,6 +26,7 @@ from ..materials import (
 from . import read
 from .checks import check_groups, mesh_groups
 from .loads import load_type, parse_load
+from .mesh_build import built_mesh
 from .schema import (
     MEDIUM_PRESETS,
     SOLID_PRESETS,
@@ -34,6 +35,7 @@ from .schema import (
     CaseError,
     FluidSpec,
     MediumSpec,
+    MeshBuildSpec,
     OutputSpec,
     PMLSpec,
     SolidSpec,
@@ -287,11 +289,14 @@ def parse_case(data: Mapping[str, Any], *, base_dir: str | Path = ".",
         raise CaseError(f"case.description={description!r} is not allowed: must be a string")
 
     mesh = read.required_section(data, "mesh", "")
-    read.check_keys(mesh, "mesh", ["file"])
+    read.check_keys(mesh, "mesh", ["file", "build"])
     mesh_file = Path(base_dir) / read.string(mesh, "file", "mesh")
 
     freqs = _frequencies(read.required_section(data, "frequencies", ""))
     medium_spec = _medium(read.required_section(data, "medium", ""))
+    build_table = read.section(mesh, "build", "mesh")
+    mesh_build = None if build_table is None else _mesh_build(build_table, base_dir,
+                                                              medium_spec)
 
     materials = tuple(_solid(vol, tab) for vol, tab in
                       (read.section(data, "materials", "") or {}).items())
@@ -330,7 +335,54 @@ def parse_case(data: Mapping[str, Any], *, base_dir: str | Path = ".",
         raise CaseError("materials: a case needs a structure ([materials.<volume>]) or a fluid")
     _check_roles(materials, fluid, pml)
     return Case(name, mesh_file, freqs, medium_spec, materials, fluid, pml, abc, tuple(loads),
-                fixed, outputs, solver, description, source, dict(data))
+                fixed, outputs, solver, description, source, dict(data), mesh_build)
+
+
+def _mesh_build(table: Mapping[str, Any], base_dir: str | Path,
+                medium: MediumSpec) -> MeshBuildSpec:
+    """``[mesh.build]``: the hull file and how to mesh it (:mod:`.mesh_build`)."""
+    from geometry.hull import UNITS
+    from geometry.hull_cad import CAD_SUFFIXES
+    from geometry.sizing import PRESETS
+
+    from .mesh_build import SURFACE_SUFFIXES
+
+    path = "mesh.build"
+    read.check_keys(table, path, ["hull", "mesh_size", "units", "clearance", "pml_thickness",
+                                  "radius", "sizing", "element_order", "remesh_surface"])
+    hull = Path(base_dir) / read.string(table, "hull", path)
+    suffix = hull.suffix.lower()
+    if suffix not in SURFACE_SUFFIXES + CAD_SUFFIXES:
+        raise CaseError(f"mesh.build.hull={str(hull)!r} is not allowed: must end in one of "
+                        f"{list(SURFACE_SUFFIXES + CAD_SUFFIXES)}")
+    if "units" in table and suffix in CAD_SUFFIXES:
+        raise CaseError(f"mesh.build.units is not allowed with a {suffix} file: CAD files "
+                        "declare their unit (BREP files are read in metres)")
+    if medium.fluid is None:
+        for key in ("clearance", "pml_thickness", "radius", "sizing"):
+            if key in table:
+                raise CaseError(f"mesh.build.{key} is not allowed with medium.kind='vacuum': "
+                                "there is no fluid to build")
+    remesh = table.get("remesh_surface", True)
+    if not isinstance(remesh, bool):
+        raise CaseError(f"mesh.build.remesh_surface={remesh!r} is not allowed: must be true or "
+                        "false")
+    if "remesh_surface" in table and suffix in CAD_SUFFIXES:
+        raise CaseError("mesh.build.remesh_surface is not allowed with a CAD file: its "
+                        "surfaces are meshed from the CAD")
+    defaults = MeshBuildSpec(hull, 1.0)
+    return MeshBuildSpec(
+        hull=hull,
+        mesh_size=read.number(table, "mesh_size", path),
+        units=read.string(table, "units", path, tuple(UNITS), default=defaults.units),
+        clearance=read.number(table, "clearance", path, default=defaults.clearance),
+        pml_thickness=read.number(table, "pml_thickness", path,
+                                  default=defaults.pml_thickness),
+        radius=read.number(table, "radius", path, default=None),
+        sizing=read.string(table, "sizing", path, tuple(PRESETS), default=defaults.sizing),
+        element_order=read.integer(table, "element_order", path, (1, 2),
+                                   default=defaults.element_order),
+        remesh_surface=remesh)
 
 
 def _check_roles(materials: Sequence[SolidSpec], fluid: FluidSpec | None,
@@ -370,5 +422,6 @@ def load_case(path: str | Path, *, check_mesh: bool = True) -> Case:
                         "files are UTF-8") from None
     case = parse_case(data, base_dir=path.parent, source=path.resolve())
     if check_mesh:
+        case = built_mesh(case)  # [mesh.build]: meshed now, unless its record is current
         check_groups(case, mesh_groups(case.mesh_file))
     return case

@@ -28,6 +28,7 @@ __all__ = [
     "LoadSpec",
     "OutputSpec",
     "SolverSpec",
+    "MeshBuildSpec",
     "CaseResult",
     "SOLID_PRESETS",
     "MEDIUM_PRESETS",
@@ -168,6 +169,22 @@ class SolverSpec:
 
 
 @dataclass(frozen=True)
+class MeshBuildSpec:
+    """``mesh.build``: the hull file the case meshes itself, with the fluid and PML of its
+    medium (:mod:`vibroacoustic.case.mesh_build`)."""
+
+    hull: Path
+    mesh_size: float
+    units: str = "m"
+    clearance: float = 0.2
+    pml_thickness: float = 0.25
+    radius: float | None = None
+    sizing: str = "reference"
+    element_order: int = 1
+    remesh_surface: bool = True
+
+
+@dataclass(frozen=True)
 class Case:
     """A checked case file. Build with :func:`~vibroacoustic.case.load_case`; change with
     :func:`dataclasses.replace` (e.g. fewer frequencies)."""
@@ -187,6 +204,7 @@ class Case:
     description: str = ""
     source: Path | None = None
     raw: Mapping[str, Any] = field(default_factory=dict)
+    mesh_build: MeshBuildSpec | None = None
 
 
 @dataclass(frozen=True)

@@ -124,6 +124,19 @@ def solve_case(case_or_path: Case | str | Path, out_dir: str | Path | None = Non
     return CaseResult(case.name, freqs, columns, metadata, paths)
 
 
+def _build_record(case: Case) -> dict[str, Any] | None:
+    """The ``[mesh.build]`` options and record of a case that meshed its hull, or None."""
+    import json
+
+    from .mesh_build import record_path
+
+    if case.mesh_build is None:
+        return None
+    record = json.loads(record_path(case.mesh_file).read_text())
+    return {**{k: str(v) if isinstance(v, Path) else v
+               for k, v in dataclasses.asdict(case.mesh_build).items()}, **record}
+
+
 def _mass_properties(model: CaseModel) -> dict[str, Any]:
     """Volume, mass and centre of mass of each solid volume group and of the whole
     structure, from the mesh (quadrature on its geometry, curved or not): what the
@@ -159,7 +172,8 @@ def _metadata(model: CaseModel, freqs: np.ndarray, solver_meta: dict[str, Any],
                  "n_elements": int(mesh.nelements), "n_vertices": int(mesh.p.shape[1]),
                  "volumes": {k: int(len(v)) for k, v in mesh.subdomains.items()},
                  "surfaces": {k: int(len(v)) for k, v in mesh.boundaries.items()},
-                 "load_time_s": round(model.mesh_time_s, 4)},
+                 "load_time_s": round(model.mesh_time_s, 4),
+                 "build": _build_record(case)},
         "structure": _mass_properties(model),
         "model": {"kind": model.kind,
                   "medium": case.medium.kind,
