@@ -25,7 +25,6 @@ from pathlib import Path
 import gmsh
 import numpy as np
 import trimesh
-from scipy.spatial import cKDTree
 
 from . import _validate as check
 from . import names
@@ -97,30 +96,35 @@ PAIR_CHUNK = 1_000_000
 def self_intersections(mesh: trimesh.Trimesh, max_pairs: int = 50_000_000) -> int:
     """Number of pairs of non-adjacent triangles that cross each other.
 
-    Candidate pairs come from a k-d tree on the triangle centroids; each pair is tested
+    Candidate pairs are the triangles whose bounding boxes overlap, found with an R-tree
+    of the boxes (``rtree`` through :func:`trimesh.util.bounds_tree`); each pair is tested
     edge-against-triangle (Moller-Trumbore) both ways, :data:`PAIR_CHUNK` pairs at a time.
-    Triangles sharing a vertex are skipped (they meet by construction).
+    Triangles sharing a vertex are skipped (they meet by construction). Boxes, not a
+    radius common to all triangles, keep a surface of long thin triangles among small ones
+    cheap: a capsule of 8192 triangles has 58 k candidate pairs (33 M with one radius).
 
     Raises
     ------
     HullError
-        With more than ``max_pairs`` candidate pairs (a surface of a few very long
-        triangles among small ones): the check would take too long, and a body that may
-        cross itself is not meshed; remeshing the surface evens the triangles.
+        With more than ``max_pairs`` candidate pairs: the check would take too long (and
+        memory), and a body that may cross itself is not meshed.
     """
     tri = np.asarray(mesh.triangles)
     faces = np.asarray(mesh.faces)
     if len(faces) < 2:
         return 0
-    centroids = tri.mean(axis=1)
-    reach = np.linalg.norm(tri - centroids[:, None, :], axis=2).max()
-    pairs = cKDTree(centroids).query_pairs(2.0 * reach, output_type="ndarray")
+    scale = float(np.ptp(mesh.vertices, axis=0).max())
+    pad = 1e-9 * scale  # boxes that touch are candidates too
+    lower, upper = tri.min(axis=1) - pad, tri.max(axis=1) + pad
+    tree = trimesh.util.bounds_tree(np.hstack([lower, upper]))
+    found, counts = tree.intersection_v(lower, upper)
+    first = np.repeat(np.arange(len(faces)), np.asarray(counts, dtype=np.int64))
+    pairs = np.column_stack([first, np.asarray(found, dtype=np.int64)])
+    pairs = pairs[pairs[:, 0] < pairs[:, 1]]
     if len(pairs) > max_pairs:
         raise HullError(f"surface: {len(pairs)} candidate pairs of triangles for the "
-                        f"self-intersection check, more than max_pairs={max_pairs} (its "
-                        f"longest triangle reaches {reach:.4g} m): remesh the surface into "
-                        "even triangles (build_hull_mesh's remesh_surface=True) first")
-    scale = float(np.ptp(mesh.vertices, axis=0).max())
+                        f"self-intersection check, more than max_pairs={max_pairs}: remesh "
+                        "the surface into fewer or more even triangles first")
     hits = 0
     for start in range(0, len(pairs), PAIR_CHUNK):
         chunk = pairs[start:start + PAIR_CHUNK]

@@ -109,6 +109,21 @@ def test_self_intersection_check_in_chunks_or_refused(monkeypatch):
         hull.self_intersections(both, max_pairs=3)
 
 
+def test_long_thin_triangles_keep_the_check_small():
+    """A capsule of 8192 triangles whose cylinder is strips 0.9 m long and 9 mm wide: the
+    boxes of its triangles overlap in 58 k pairs, so the check passes with max_pairs
+    = 200 000 (one radius common to all triangles, the longest one's, gave 33 M pairs and
+    48 s); a second capsule through it is found."""
+    import geometry.hull as hull
+
+    capsule = trimesh.creation.capsule(height=0.9, radius=0.095, count=[64, 64])
+    assert hull.self_intersections(capsule, max_pairs=200_000) == 0
+    other = capsule.copy()
+    other.apply_translation((0.1, 0.0, 0.3))  # axes 0.1 m apart: the surfaces cross
+    both = trimesh.util.concatenate([capsule, other])
+    assert hull.self_intersections(both, max_pairs=600_000) > 0
+
+
 def test_stl_round_trip_to_tetrahedra(stl_mm, tmp_path):
     """STL (mm) -> checked surface -> gmsh tetrahedra (boundary triangles kept) ->
     scikit-fem: the tetrahedral volume equals the surface's enclosed volume to 1e-6 and
