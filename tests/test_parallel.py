@@ -14,8 +14,9 @@ distributed = pytest.importorskip("distributed")
 cloudpickle = pytest.importorskip("cloudpickle")
 pytest.importorskip("threadpoolctl")
 
+from clusters import two_process_client  # noqa: E402
 from vibroacoustic.checkpoint import CheckpointStore, fingerprint  # noqa: E402
-from vibroacoustic.parallel import BLAS_THREAD_VARIABLES, TaskError, run_tasks  # noqa: E402
+from vibroacoustic.parallel import TaskError, run_tasks  # noqa: E402
 from vibroacoustic.system.affine import (  # noqa: E402
     MINUS_OMEGA_SQUARED,
     AffineOperator,
@@ -27,12 +28,7 @@ from vibroacoustic.system.affine import (  # noqa: E402
 def client():
     """A two-process cluster on loopback, shared by the tests of this module (starting one
     costs a few seconds: the workers import numpy, scipy and the package)."""
-    env = {name: "1" for name in BLAS_THREAD_VARIABLES}
-    with distributed.LocalCluster(
-            n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-            dashboard_address=None, env=env,
-            scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
-    ) as cluster, distributed.Client(cluster, set_as_default=False) as c:
+    with two_process_client() as c:
         yield c
 
 

@@ -36,7 +36,8 @@ distributed = pytest.importorskip("distributed")
 cloudpickle = pytest.importorskip("cloudpickle")  # how Dask sends a task's inputs
 pytest.importorskip("threadpoolctl")
 
-from vibroacoustic.parallel import BLAS_THREAD_VARIABLES  # noqa: E402
+from clusters import two_process_client  # noqa: E402
+from test_case_file import PULSATING as PULSATING_SPHERE  # noqa: E402
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 SHARED_FUNCTION = "_identity"  # key prefix of run_tasks' task that carries the function
@@ -46,12 +47,7 @@ SHARED_FUNCTION = "_identity"  # key prefix of run_tasks' task that carries the 
 def client():
     """A fresh two-process cluster on loopback for each test: a test kills one of its
     workers."""
-    env = {name: "1" for name in BLAS_THREAD_VARIABLES}
-    with distributed.LocalCluster(
-            n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-            dashboard_address=None, env=env,
-            scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
-    ) as cluster, distributed.Client(cluster, set_as_default=False) as c:
+    with two_process_client() as c:
         yield c
 
 
@@ -93,21 +89,9 @@ def _with_a_killed_worker(client, run):
 
 
 #: The example mesh's rigid sphere pulsating in water (the structure left out: 13 k
-#: unknowns), four frequencies.
-PULSATING = """
-[mesh]
-file = "shell.msh"
-[frequencies]
-values_hz = [100.0, 700.0, 1300.0, 2000.0]
-[medium]
-kind = "water"
-[fluid]
-volumes = ["fluid_inner", "fluid"]
-[pml]
-volumes = ["pml"]
-outer_surface = "pml_outer"
-[loads.wet_surface]
-normal_velocity_ms = 1.0
+#: unknowns, tests/test_case_file.py) at four frequencies, with every fluid output.
+PULSATING = PULSATING_SPHERE.replace("values_hz = [300.0, 2000.0]",
+                                     "values_hz = [100.0, 700.0, 1300.0, 2000.0]") + """
 [outputs]
 control_surface = "control_surface"
 control_inside = ["fluid_inner"]
