@@ -12,8 +12,9 @@ are checked against the volume the CAD gives it (OpenCASCADE's own mass properti
 
 A hull made of several solids (hull and fins, say) is one ``hull`` group; solids that
 touch are fragmented into a conforming mesh. A solid with an inner void (a pressure hull
-exported as one solid) is meshed in vacuo; with a fluid it is refused: the fluid would
-fill the void.
+exported as one solid) keeps it, in vacuo and in a fluid (the fluid is cut by the solid's
+outer shell alone); the void's surfaces are the group ``hull_cavity``, where an internal
+pressure acts.
 """
 
 from __future__ import annotations
@@ -124,8 +125,7 @@ def build_cad_hull_mesh(
     Raises
     ------
     HullError
-        A file that cannot be read, holds no solid, has an implausible size, or (with a
-        fluid) a solid with an inner void.
+        A file that cannot be read, holds no solid or has an implausible size.
     GmshError
         If a region's tetrahedra do not fill its CAD volume.
     """
@@ -151,16 +151,12 @@ def build_cad_hull_mesh(
         cad_volume = scale ** 3 * sum(occ.getMass(3, v) for v in solids)  # m^3
         fluid_volumes: list[int] = []
         pml_volumes: list[int] = []
-        radius = 0.0
+        radius = enclosed = 0.0
         if fluid is not None:
-            for v in solids:
-                if len(occ.getSurfaceLoops(v)[0]) > 1:
-                    raise HullError(f"{source}: solid {v} has an inner void; with a fluid it "
-                                    "would fill with water: export the hull's outer solid, "
-                                    "or mesh it in vacuo")
             box = gmsh.model.getBoundingBox(-1, -1)
             lower, upper = (box[0], box[1], box[2]), (box[3], box[4], box[5])
-            envelope = [t for _, t in occ.copy([(3, v) for v in solids])]
+            envelope = _envelope(solids)
+            enclosed = scale ** 3 * sum(occ.getMass(3, e) for e in envelope)  # voids too
             in_units = dataclasses.replace(
                 fluid, clearance=fluid.clearance * unit,
                 pml_thickness=fluid.pml_thickness * unit,
@@ -173,8 +169,12 @@ def build_cad_hull_mesh(
 
         add_physical(3, hull_volumes, names.HULL)
         hull_faces = _faces(hull_volumes)
+        cavities = sorted(_void_faces(hull_volumes))
+        if cavities:
+            add_physical(2, cavities, names.HULL_CAVITY)
         if fluid is None:
-            wet = sorted(hull_faces - {t for t in hull_faces if _shared(t, hull_volumes)})
+            wet = sorted(hull_faces - set(cavities)
+                         - {t for t in hull_faces if _shared(t, hull_volumes)})
             gmsh.option.setNumber("Mesh.MeshSizeMax", mesh_size * unit)
             gmsh.option.setNumber("Mesh.MeshSizeMin", 0.1 * mesh_size * unit)
             gmsh.option.setNumber("Mesh.ElementOrder", element_order)
@@ -201,7 +201,7 @@ def build_cad_hull_mesh(
         if fluid is not None:
             outer = radius + fluid.pml_thickness
             check_volume(names.FLUID, filled_volume(fluid_volumes),
-                         4.0 / 3.0 * math.pi * radius ** 3 - cad_volume,
+                         4.0 / 3.0 * math.pi * radius ** 3 - enclosed,
                          SPHERE_VOLUME_TOLERANCE, CAD_HINT)
             check_volume(names.PML, filled_volume(pml_volumes),
                          4.0 / 3.0 * math.pi * (outer ** 3 - radius ** 3),
@@ -231,6 +231,43 @@ def _fragment(parts: Sequence[Sequence[int]]) -> list[list[int]]:
         regrouped.append(new[offset:offset + len(group)])
         offset += len(group)
     return regrouped
+
+
+def _loops(volume: int) -> list[list[int]]:
+    """The closed shells of an OCC volume as surface tags, the outer one (the largest
+    bounding box) first."""
+    occ = gmsh.model.occ
+    _, loops = occ.getSurfaceLoops(volume)
+    shells = [[int(s) for s in loop] for loop in loops]
+
+    def size(shell: list[int]) -> float:
+        boxes = [occ.getBoundingBox(2, s) for s in shell]
+        lo = [min(b[i] for b in boxes) for i in range(3)]
+        hi = [max(b[i + 3] for b in boxes) for i in range(3)]
+        return math.prod(h - low for low, h in zip(lo, hi))
+
+    return sorted(shells, key=size, reverse=True)
+
+
+def _envelope(solids: Sequence[int]) -> list[int]:
+    """New OCC volumes that fill the space the solids take up, their voids included: for a
+    solid with voids (a pressure hull), the volume its outer shell alone bounds. The fluid
+    is cut by these, so that it does not fill a void."""
+    occ = gmsh.model.occ
+    envelope = []
+    for v in solids:
+        shells = _loops(v)
+        if len(shells) == 1:
+            envelope += [t for _, t in occ.copy([(3, v)])]
+        else:
+            copies = [t for _, t in occ.copy([(2, s) for s in shells[0]])]
+            envelope.append(occ.addVolume([occ.addSurfaceLoop(copies, sewing=True)]))
+    return envelope
+
+
+def _void_faces(volumes: Sequence[int]) -> set[int]:
+    """Faces of the inner shells (the voids) of ``volumes``."""
+    return {s for v in volumes for shell in _loops(v)[1:] for s in shell}
 
 
 def _shared(face: int, volumes: Sequence[int]) -> bool:

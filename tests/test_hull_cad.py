@@ -104,7 +104,6 @@ def _tiny(occ):  # a hull drawn in metres in a file that says millimetres
 @pytest.mark.parametrize("build, kwargs, error, match", [
     (_surface_only, {}, HullError, "holds no solid"),
     (_tiny, {}, HullError, "outside the plausible range"),
-    (_hollow, {"fluid": FluidDomain(WATER)}, HullError, "has an inner void"),
     (_capsule, {"mesh_size": -1.0}, ValueError, "mesh_size=-1.0 is not allowed"),
     (_capsule, {"fluid": FluidDomain(WATER, shape="box")}, ValueError, "fluid.shape='box'"),
 ])
@@ -216,3 +215,66 @@ def test_a_vacuum_case_builds_no_fluid(capsule_step, tmp_path):
     with pytest.raises(CaseError, match=r"mesh\.build\.sizing is not allowed with "
                        r"medium\.kind='vacuum'"):
         load_case(path)
+
+
+HOLLOW_CASE = """
+[mesh]
+file = "hollow_water.msh"
+[mesh.build]
+hull = "hollow.step"
+mesh_size = 0.02
+radius = 0.2
+pml_thickness = 0.1
+sizing = "reference"
+element_order = 2
+[frequencies]
+values_hz = [1000.0]
+[medium]
+kind = "water"
+[materials.hull]
+preset = "aluminium"
+loss_factor = 0.0
+[fluid]
+volumes = ["fluid"]
+wet_surface = "wet_surface"
+[pml]
+volumes = ["pml"]
+outer_surface = "pml_outer"
+[loads.hull_cavity]
+pressure_pa = 1.0
+[outputs]
+responses = ["wet_surface"]
+"""
+
+
+def test_a_cad_pressure_hull_in_water_radiates_as_the_exact_shell(tmp_path):
+    """A STEP pressure hull, one solid with a void (a spherical shell, radii 100 and 90 mm,
+    in millimetres), meshed with curved elements (20 mm) by its case file in water
+    (R = 0.2 m, 0.1 m PML, ``reference`` sizing: 39 k unknowns), loaded by 1 Pa on its
+    void's surface (``hull_cavity``), against the exact breathing shell (Junger & Feit,
+    ``exact.spheres``). Measured: power -0.003 / -0.038 / +0.053 dB at 100 / 1000 /
+    2000 Hz (the same at 10 mm elements: the fluid and its PML set it), acceleration
+    within 1.3e-4, the wall's volume within 1.2e-5. Tolerances at 1000 Hz: 0.1 dB,
+    1e-3 and 1e-4, about twice to ten times those."""
+    from exact.spheres import elastic_shell_response, pulsating_sphere_impedance
+    from vibroacoustic.case import solve_case
+    from vibroacoustic.materials import ALUMINIUM
+
+    _write_step(tmp_path / "hollow.step", _hollow)
+    case = tmp_path / "case.toml"
+    case.write_text(HOLLOW_CASE)
+    result = solve_case(case)
+    a, h, omega = 0.1, 0.01, 2 * np.pi * 1000.0
+    u_a, _ = elastic_shell_response(
+        inner_radius=a - h, outer_radius=a, omega=omega, internal_pressure=1.0,
+        solid_density=ALUMINIUM.density, youngs_modulus=ALUMINIUM.youngs_modulus,
+        poisson_ratio=ALUMINIUM.poisson_ratio, fluid_density=WATER.density,
+        sound_speed=WATER.sound_speed)
+    z0 = pulsating_sphere_impedance(radius=a, omega=omega, density=WATER.density,
+                                    sound_speed=WATER.sound_speed)
+    exact = 0.5 * z0.real * abs(omega * u_a) ** 2 * 4 * np.pi * a ** 2
+    assert abs(10 * np.log10(result.columns["sound_power_w"][0] / exact)) < 0.1
+    accel = result.columns["wet_surface_accel_ms2"][0] / (omega ** 2 * abs(u_a))
+    assert accel == pytest.approx(1.0, abs=1e-3)
+    shell = 4 / 3 * np.pi * (a ** 3 - (a - h) ** 3)
+    assert result.metadata["structure"]["volume_m3"] == pytest.approx(shell, rel=1e-4)
