@@ -18,7 +18,7 @@ import math
 import os
 import tempfile
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -40,6 +40,7 @@ __all__ = [
     "self_intersections",
     "hull_properties",
     "build_hull_mesh",
+    "with_surface_fallback",
 ]
 
 logger = logging.getLogger(__name__)
@@ -358,10 +359,11 @@ def build_hull_mesh(
         raise ValueError(f"element_order={element_order!r} is not allowed: must be 1 or 2")
     check_hull(mesh)
     outer, cavities = outer_and_cavities(mesh, "surface")
-    start = time.perf_counter()
-    with tempfile.TemporaryDirectory() as tmp:
-        with gmsh_session("hull"):
-            shells = add_hull_shells(outer, cavities, Path(tmp), remesh_surface, angle)
+
+    def build(remesh: bool) -> Path:
+        start = time.perf_counter()
+        with tempfile.TemporaryDirectory() as tmp, gmsh_session("hull"):
+            shells = add_hull_shells(outer, cavities, Path(tmp), remesh, angle)
             loops = [gmsh.model.geo.addSurfaceLoop(s) for s in shells]  # the outer first
             vol = gmsh.model.geo.addVolume(loops)
             gmsh.model.geo.synchronize()
@@ -385,5 +387,26 @@ def build_hull_mesh(
                     f"than {100 * VOLUME_TOLERANCE:g} %): gmsh lost part of the body; try "
                     "remesh_surface=False, a smaller mesh_size or another feature_angle")
             out = write_msh(path)
-    logger.info("hull mesh %s written in %.2f s", out, time.perf_counter() - start)
-    return out
+        logger.info("hull mesh %s written in %.2f s", out, time.perf_counter() - start)
+        return out
+
+    return with_surface_fallback(build, remesh_surface, "hull")
+
+
+def with_surface_fallback(build: Callable[[bool], Path], remesh_surface: bool,
+                          what: str) -> Path:
+    """``build(remesh_surface)``; if gmsh fails on the remeshed surface (a PLC error of
+    its reparametrisation, a body it did not fill), ``build(False)`` on the file's own
+    triangles, with a warning that names the first error. Raises if both fail."""
+    try:
+        return build(remesh_surface)
+    except GmshError as first:
+        if not remesh_surface:
+            raise
+        logger.warning("%s: meshing the remeshed surface failed (%s); meshing on the file's "
+                       "own triangles instead (remesh_surface=False)", what, first)
+        try:
+            return build(False)
+        except GmshError as second:
+            raise GmshError(f"{what}: meshing the remeshed surface failed ({first}), and so "
+                            f"did meshing on the file's own triangles ({second})") from second

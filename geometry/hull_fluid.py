@@ -42,7 +42,13 @@ from . import _validate as check
 from . import names
 from ._gmsh import GmshError, add_physical, gmsh_session, write_msh
 from .fluid import FluidDomain
-from .hull import VOLUME_TOLERANCE, add_hull_shells, check_hull, outer_and_cavities
+from .hull import (
+    VOLUME_TOLERANCE,
+    add_hull_shells,
+    check_hull,
+    outer_and_cavities,
+    with_surface_fallback,
+)
 from .sizing import MeshSizing, fluid_element_size, sizing_preset
 
 __all__ = ["GRADING_LENGTHS", "SPHERE_VOLUME_TOLERANCE", "build_hull_fluid_mesh", "check_fluid_domain",
@@ -211,7 +217,9 @@ def build_hull_fluid_mesh(
     HullError
         For a surface that fails :func:`geometry.hull.check_hull`.
     GmshError
-        If a region's tetrahedra do not fill its volume (module docstring).
+        If a region's tetrahedra do not fill its volume (module docstring), on the remeshed
+        surface and on the file's own triangles (the second try,
+        :func:`geometry.hull.with_surface_fallback`).
     """
     mesh_size = check.positive("mesh_size", mesh_size)
     angle = check.in_interval("feature_angle", feature_angle, 0.0, 180.0, closed_low=False)
@@ -225,41 +233,45 @@ def build_hull_fluid_mesh(
     centre, radius = fluid.sphere(lower, upper)  # type: ignore[arg-type]
     thickness = fluid.pml_thickness
     h_fluid, h_pml = fluid_sizes(fluid, preset)
-    start = time.perf_counter()
-    with tempfile.TemporaryDirectory() as tmp, gmsh_session("hull_fluid"):
-        shells = add_hull_shells(outer, cavities, Path(tmp), remesh_surface, angle)
-        geo = gmsh.model.geo
-        hull_loops = [geo.addSurfaceLoop(s) for s in shells]  # the outer surface first
-        hull_volume = geo.addVolume(hull_loops)
-        interface = _sphere_surfaces(centre, radius)
-        boundary = _sphere_surfaces(centre, radius + thickness)
-        interface_loop = geo.addSurfaceLoop(interface)
-        fluid_volume = geo.addVolume([interface_loop, hull_loops[0]])
-        pml_volume = geo.addVolume([geo.addSurfaceLoop(boundary), interface_loop])
-        geo.synchronize()
-        add_physical(3, [hull_volume], names.HULL)
-        add_physical(3, [fluid_volume], names.FLUID)
-        add_physical(3, [pml_volume], names.PML)
-        add_physical(2, shells[0], names.WET_SURFACE)
-        if cavities:
-            add_physical(2, [s for shell in shells[1:] for s in shell], names.HULL_CAVITY)
-        add_physical(2, interface, names.FLUID_PML_INTERFACE)
-        add_physical(2, boundary, names.PML_OUTER)
 
-        set_fluid_sizes([hull_volume], shells[0], [pml_volume], mesh_size=mesh_size,
-                        fluid_size=h_fluid, pml_size=h_pml, element_order=element_order)
-        gmsh.model.mesh.generate(3)
-        gmsh.model.mesh.setOrder(element_order)
+    def build(remesh: bool) -> Path:
+        start = time.perf_counter()
+        with tempfile.TemporaryDirectory() as tmp, gmsh_session("hull_fluid"):
+            shells = add_hull_shells(outer, cavities, Path(tmp), remesh, angle)
+            geo = gmsh.model.geo
+            hull_loops = [geo.addSurfaceLoop(s) for s in shells]  # the outer surface first
+            hull_volume = geo.addVolume(hull_loops)
+            interface = _sphere_surfaces(centre, radius)
+            boundary = _sphere_surfaces(centre, radius + thickness)
+            interface_loop = geo.addSurfaceLoop(interface)
+            fluid_volume = geo.addVolume([interface_loop, hull_loops[0]])
+            pml_volume = geo.addVolume([geo.addSurfaceLoop(boundary), interface_loop])
+            geo.synchronize()
+            add_physical(3, [hull_volume], names.HULL)
+            add_physical(3, [fluid_volume], names.FLUID)
+            add_physical(3, [pml_volume], names.PML)
+            add_physical(2, shells[0], names.WET_SURFACE)
+            if cavities:
+                add_physical(2, [s for shell in shells[1:] for s in shell], names.HULL_CAVITY)
+            add_physical(2, interface, names.FLUID_PML_INTERFACE)
+            add_physical(2, boundary, names.PML_OUTER)
 
-        shell_volume = 4.0 / 3.0 * math.pi * ((radius + thickness) ** 3 - radius ** 3)
-        check_volume(names.HULL, filled_volume([hull_volume]), float(hull.volume),
-                     VOLUME_TOLERANCE)
-        check_volume(names.FLUID, filled_volume([fluid_volume]),
-                     4.0 / 3.0 * math.pi * radius ** 3 - float(outer.volume),
-                     SPHERE_VOLUME_TOLERANCE)
-        check_volume(names.PML, filled_volume([pml_volume]), shell_volume,
-                     SPHERE_VOLUME_TOLERANCE)
-        out = write_msh(path)
-    logger.info("hull, fluid (R = %.3g m, h = %.3g m) and PML (%.3g m) mesh %s written in "
-                "%.2f s", radius, h_fluid, thickness, out, time.perf_counter() - start)
-    return out
+            set_fluid_sizes([hull_volume], shells[0], [pml_volume], mesh_size=mesh_size,
+                            fluid_size=h_fluid, pml_size=h_pml, element_order=element_order)
+            gmsh.model.mesh.generate(3)
+            gmsh.model.mesh.setOrder(element_order)
+
+            shell_volume = 4.0 / 3.0 * math.pi * ((radius + thickness) ** 3 - radius ** 3)
+            check_volume(names.HULL, filled_volume([hull_volume]), float(hull.volume),
+                         VOLUME_TOLERANCE)
+            check_volume(names.FLUID, filled_volume([fluid_volume]),
+                         4.0 / 3.0 * math.pi * radius ** 3 - float(outer.volume),
+                         SPHERE_VOLUME_TOLERANCE)
+            check_volume(names.PML, filled_volume([pml_volume]), shell_volume,
+                         SPHERE_VOLUME_TOLERANCE)
+            out = write_msh(path)
+        logger.info("hull, fluid (R = %.3g m, h = %.3g m) and PML (%.3g m) mesh %s written in "
+                    "%.2f s", radius, h_fluid, thickness, out, time.perf_counter() - start)
+        return out
+
+    return with_surface_fallback(build, remesh_surface, "hull")

@@ -225,3 +225,33 @@ def test_a_hollow_hull_is_a_solid_with_a_cavity(tmp_path, remesh):
     trimesh.util.concatenate([outer, side]).export(tmp_path / "two.stl")
     with pytest.raises(HullError, match="disconnected bodies"):
         load_hull(tmp_path / "two.stl")
+
+
+def test_a_failed_remesh_falls_back_to_the_files_triangles(tmp_path, monkeypatch, caplog):
+    """gmsh's reparametrisation can fail on a valid surface (seen: "PLC Error: A segment
+    and a facet intersect" on a trimesh capsule): the build then meshes the file's own
+    triangles, with a warning that names the first error; if that fails too, both are
+    named."""
+    import logging
+
+    import geometry.hull as hull
+    from geometry._gmsh import GmshError
+
+    real = hull.add_hull_shells
+
+    def failing_remesh(outer, cavities, folder, remesh, angle):
+        if remesh:
+            raise GmshError("PLC Error: A segment and a facet intersect")
+        return real(outer, cavities, folder, remesh, angle)
+
+    monkeypatch.setattr(hull, "add_hull_shells", failing_remesh)
+    box = trimesh.creation.box((0.5, 0.2, 0.2))
+    with caplog.at_level(logging.WARNING, logger="geometry.hull"):
+        path = hull.build_hull_mesh(box, tmp_path / "box.msh", mesh_size=0.1)
+    assert path.exists() and "PLC Error: A segment and a facet intersect" in caplog.text
+    assert "remesh_surface=False" in caplog.text
+    monkeypatch.setattr(hull, "VOLUME_TOLERANCE", -1.0)
+    with pytest.raises(GmshError, match=r"hull: meshing the remeshed surface failed \(PLC "
+                       r"Error.*\), and so did meshing on the file's own triangles \(the "
+                       r"tetrahedra of the hull fill"):
+        hull.build_hull_mesh(box, tmp_path / "again.msh", mesh_size=0.1)
