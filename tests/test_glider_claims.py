@@ -32,6 +32,10 @@ from vibroacoustic.lumped.glider import lumped_glider
 from vibroacoustic.materials import ALUMINIUM, RUBBER
 from vibroacoustic.models.glider import CONFIGURATIONS, PAPER_OPTIONS, GliderSweep
 
+#: One worker runs the tests that share the paper glider's sweeps (computed once per
+#: session, tests/regression/once.py): the other worker is not left waiting for them.
+pytestmark = pytest.mark.xdist_group("paper_glider_sweeps")
+
 VACUUM_HZ = (10.0, 150.0, 200.0, 250.0, 300.0, 700.0, 1000.0, 1500.0, 2000.0)
 WATER_HZ = (150.0, 200.0, 300.0, 500.0, 700.0, 1000.0, 1250.0, 2000.0)
 ISOLATED = ("single_stage", "two_stage")

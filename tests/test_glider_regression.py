@@ -48,6 +48,10 @@ from regression.regenerate_glider import (FREQUENCIES_HZ, MEDIA, MODELS, REGRESS
                                          SIZING, levels, measure)
 from test_glider_claims import runs_of_the_paper_model
 
+#: One worker runs the tests that share the paper glider's sweeps (computed once per
+#: session, tests/regression/once.py): the other worker is not left waiting for them.
+pytestmark = pytest.mark.xdist_group("paper_glider_sweeps")
+
 LEVEL_TOLERANCE_DB = 1e-3
 
 
