@@ -170,7 +170,13 @@ def test_a_case_file_meshes_its_cad_hull_in_water(capsule_step, tmp_path):
     record = tmp_path / "capsule_water.msh.build.json"
     assert case.fluid.centre == pytest.approx((0.45, 0.0, 0.0), abs=1e-6)
     built_at = record.stat().st_mtime_ns
-    result = solve_case(load_case(path))  # the record is current: not rebuilt
+    # a Case made in Python (not through load_case) is meshed by solve_case: here the
+    # record is current, so it is not rebuilt
+    import tomllib
+
+    from vibroacoustic.case import parse_case
+
+    result = solve_case(parse_case(tomllib.loads(CAD_CASE), base_dir=tmp_path, source=path))
     assert record.stat().st_mtime_ns == built_at
     assert result.metadata["structure"]["volume_m3"] == pytest.approx(VOLUME, rel=1e-3)
     build = result.metadata["mesh"]["build"]

@@ -18,6 +18,7 @@ import numpy as np
 from .. import _validate as check
 from ..physics.box_pml import BoxPMLProfile
 from .build import CaseModel, build_model
+from .mesh_build import built_mesh
 from .parse import load_case
 from .schema import Case, CaseResult
 
@@ -94,6 +95,7 @@ def solve_case(case_or_path: Case | str | Path, out_dir: str | Path | None = Non
 
     start = time.perf_counter()
     case = case_or_path if isinstance(case_or_path, Case) else load_case(case_or_path)
+    case = built_mesh(case)  # [mesh.build] of a Case made in Python (current: no work)
     # a Case built or changed in Python has not been through the file's checks
     freqs = check.positive_array("frequencies_hz", case.frequencies_hz)
     executor = _executor(scheduler, n_workers)
