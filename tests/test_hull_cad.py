@@ -20,6 +20,7 @@ import pytest
 from geometry import FluidDomain, names
 from geometry.hull import HullError
 from geometry.hull_cad import build_cad_hull_mesh
+from hull_cases import hull_in_water
 from vibroacoustic.materials import WATER
 from vibroacoustic.mesh import load_mesh
 
@@ -140,21 +141,7 @@ sizing = "coarse"
 element_order = 2          # curved: straight sides at 40 mm would cut off 2.7 % of it
 [frequencies]
 values_hz = [200.0]
-[medium]
-kind = "water"
-[materials.hull]
-preset = "aluminium"
-[fluid]
-volumes = ["fluid"]
-wet_surface = "wet_surface"
-[pml]
-volumes = ["pml"]
-outer_surface = "pml_outer"
-[loads.wet_surface]
-pressure_pa = 1.0
-[outputs]
-responses = ["wet_surface"]
-"""
+""" + hull_in_water("wet_surface")
 
 
 def test_a_case_file_meshes_its_cad_hull_in_water(capsule_step, tmp_path):
@@ -235,22 +222,7 @@ sizing = "reference"
 element_order = 2
 [frequencies]
 values_hz = [1000.0]
-[medium]
-kind = "water"
-[materials.hull]
-preset = "aluminium"
-loss_factor = 0.0
-[fluid]
-volumes = ["fluid"]
-wet_surface = "wet_surface"
-[pml]
-volumes = ["pml"]
-outer_surface = "pml_outer"
-[loads.hull_cavity]
-pressure_pa = 1.0
-[outputs]
-responses = ["wet_surface"]
-"""
+""" + hull_in_water("hull_cavity")
 
 
 def test_a_cad_pressure_hull_in_water_radiates_as_the_exact_shell(tmp_path):
@@ -262,25 +234,15 @@ def test_a_cad_pressure_hull_in_water_radiates_as_the_exact_shell(tmp_path):
     2000 Hz (the same at 10 mm elements: the fluid and its PML set it), acceleration
     within 1.3e-4, the wall's volume within 1.2e-5. Tolerances at 1000 Hz: 0.1 dB,
     1e-3 and 1e-4, about twice to ten times those."""
-    from exact.spheres import elastic_shell_response, pulsating_sphere_impedance
+    from hull_cases import A, H, breathing_shell
     from vibroacoustic.case import solve_case
-    from vibroacoustic.materials import ALUMINIUM
 
     _write_step(tmp_path / "hollow.step", _hollow)
     case = tmp_path / "case.toml"
     case.write_text(HOLLOW_CASE)
     result = solve_case(case)
-    a, h, omega = 0.1, 0.01, 2 * np.pi * 1000.0
-    u_a, _ = elastic_shell_response(
-        inner_radius=a - h, outer_radius=a, omega=omega, internal_pressure=1.0,
-        solid_density=ALUMINIUM.density, youngs_modulus=ALUMINIUM.youngs_modulus,
-        poisson_ratio=ALUMINIUM.poisson_ratio, fluid_density=WATER.density,
-        sound_speed=WATER.sound_speed)
-    z0 = pulsating_sphere_impedance(radius=a, omega=omega, density=WATER.density,
-                                    sound_speed=WATER.sound_speed)
-    exact = 0.5 * z0.real * abs(omega * u_a) ** 2 * 4 * np.pi * a ** 2
-    assert abs(10 * np.log10(result.columns["sound_power_w"][0] / exact)) < 0.1
-    accel = result.columns["wet_surface_accel_ms2"][0] / (omega ** 2 * abs(u_a))
-    assert accel == pytest.approx(1.0, abs=1e-3)
-    shell = 4 / 3 * np.pi * (a ** 3 - (a - h) ** 3)
+    power, accel = breathing_shell(1000.0)
+    assert abs(10 * np.log10(result.columns["sound_power_w"][0] / power)) < 0.1
+    assert result.columns["wet_surface_accel_ms2"][0] / accel == pytest.approx(1.0, abs=1e-3)
+    shell = 4 / 3 * np.pi * (A ** 3 - (A - H) ** 3)
     assert result.metadata["structure"]["volume_m3"] == pytest.approx(shell, rel=1e-4)

@@ -26,14 +26,12 @@ import pytest
 
 trimesh = pytest.importorskip("trimesh")
 
-from exact.spheres import elastic_shell_response, pulsating_sphere_impedance  # noqa: E402
+from hull_cases import A, H, breathing_shell, hull_in_water  # noqa: E402
 from geometry import FluidDomain, names  # noqa: E402
 from geometry.hull_fluid import build_hull_fluid_mesh  # noqa: E402
 from vibroacoustic.case import solve_case  # noqa: E402
-from vibroacoustic.materials import ALUMINIUM, WATER  # noqa: E402
+from vibroacoustic.materials import WATER  # noqa: E402
 from vibroacoustic.mesh import load_mesh  # noqa: E402
-
-A, H = 0.1, 0.01
 
 CASE = """
 [case]
@@ -49,24 +47,7 @@ sizing = "reference"
 remesh_surface = false     # the file's own 13 mm triangles
 [frequencies]
 values_hz = [1000.0]
-[medium]
-kind = "water"
-[materials.hull]
-preset = "aluminium"
-loss_factor = 0.0
-[fluid]
-volumes = ["fluid"]
-wet_surface = "wet_surface"
-[pml]
-volumes = ["pml"]
-inner_radius = 0.2
-thickness = 0.1
-outer_surface = "pml_outer"
-[loads.hull_cavity]
-pressure_pa = 1.0
-[outputs]
-responses = ["wet_surface"]
-"""
+""" + hull_in_water("hull_cavity")
 
 
 def _hollow_sphere():
@@ -86,18 +67,10 @@ def test_a_hollow_sphere_hull_in_water_radiates_as_the_exact_shell(tmp_path):
     assert record["sphere"]["radius"] == pytest.approx(0.2, rel=1e-9)
     assert record["sphere"]["centre"] == pytest.approx([0, 0, 0], abs=1e-9)
     for i, f in enumerate(result.freq_hz):
-        omega = 2 * np.pi * f
-        u_a, _ = elastic_shell_response(
-            inner_radius=A - H, outer_radius=A, omega=omega, internal_pressure=1.0,
-            solid_density=ALUMINIUM.density, youngs_modulus=ALUMINIUM.youngs_modulus,
-            poisson_ratio=ALUMINIUM.poisson_ratio, fluid_density=WATER.density,
-            sound_speed=WATER.sound_speed)
-        z0 = pulsating_sphere_impedance(radius=A, omega=omega, density=WATER.density,
-                                        sound_speed=WATER.sound_speed)
-        exact = 0.5 * z0.real * abs(omega * u_a) ** 2 * 4 * np.pi * A ** 2
-        assert abs(10 * np.log10(result.columns["sound_power_w"][i] / exact)) < 0.2, f
-        accel = result.columns["wet_surface_accel_ms2"][i] / (omega ** 2 * abs(u_a))
-        assert accel == pytest.approx(1.0, abs=0.01), f
+        power, accel = breathing_shell(f)
+        assert abs(10 * np.log10(result.columns["sound_power_w"][i] / power)) < 0.2, f
+        assert result.columns["wet_surface_accel_ms2"][i] / accel == pytest.approx(
+            1.0, abs=0.01), f
 
 
 def test_a_capsule_hull_gets_its_fluid_and_layer(tmp_path):
