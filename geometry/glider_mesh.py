@@ -47,7 +47,7 @@ from .sizing import (
     GradedSizing,
     MeshSizing,
     SizingSolid,
-    fluid_element_size,
+    fluid_and_pml_sizes,
     sizing_preset,
     structural_element_size,
 )
@@ -184,9 +184,8 @@ def glider_element_sizes(
             if k != names.BATTERY or not graded:
                 sizes[k] = min(sizes[k], fold_limit(r, t))
     if fluid is not None:
-        hf = fluid_element_size(fluid.material, sizing)
-        sizes[names.FLUID] = hf
-        sizes[names.PML] = min(hf, max(fluid.pml_thickness / sizing.pml_layers, sizing.min_size))
+        sizes[names.FLUID], sizes[names.PML] = fluid_and_pml_sizes(
+            fluid.material, fluid.pml_thickness, sizing)
     return sizes
 
 

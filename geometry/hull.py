@@ -40,6 +40,7 @@ __all__ = [
     "self_intersections",
     "hull_properties",
     "build_hull_mesh",
+    "filled_volume",
     "with_surface_fallback",
 ]
 
@@ -375,11 +376,9 @@ def build_hull_mesh(
             gmsh.option.setNumber("Mesh.MeshSizeMin", 0.1 * mesh_size)
             gmsh.option.setNumber("Mesh.ElementOrder", element_order)
             gmsh.model.mesh.generate(3)
-            tets = gmsh.model.mesh.getElements(3)[1]
-            if not len(tets):
+            if not len(gmsh.model.mesh.getElements(3)[1]):
                 raise GmshError("gmsh produced no tetrahedra for the hull")
-            filled = float(np.sum(gmsh.model.mesh.getElementQualities(
-                np.concatenate(tets), "volume")))
+            filled = filled_volume([vol])
             if abs(filled - mesh.volume) > VOLUME_TOLERANCE * mesh.volume:
                 raise GmshError(
                     f"the tetrahedra of the hull fill {filled:.6g} m^3, the surface encloses "
@@ -391,6 +390,21 @@ def build_hull_mesh(
         return out
 
     return with_surface_fallback(build, remesh_surface, "hull")
+
+
+def filled_volume(volumes: Sequence[int]) -> float:
+    """Volume of the elements of gmsh volumes ``volumes``, m^3: Gauss quadrature of the
+    Jacobian, so that curved (order-2) elements count their curved volume."""
+    total, found = 0.0, False
+    for v in volumes:
+        for element_type in gmsh.model.mesh.getElementTypes(3, v):
+            points, weights = gmsh.model.mesh.getIntegrationPoints(element_type, "Gauss4")
+            _, determinants, _ = gmsh.model.mesh.getJacobians(element_type, points, tag=v)
+            total += float(np.sum(np.reshape(determinants, (-1, len(weights))) @ weights))
+            found = True
+    if not found:
+        raise GmshError(f"gmsh produced no tetrahedra in volumes {list(volumes)}")
+    return total
 
 
 def with_surface_fallback(build: Callable[[bool], Path], remesh_surface: bool,

@@ -33,16 +33,14 @@ from . import _validate as check
 from . import names
 from ._gmsh import GmshError, add_physical, gmsh_session, write_msh
 from .fluid import FluidDomain, add_fluid_domain
-from .hull import PLAUSIBLE_EXTENT, VOLUME_TOLERANCE, HullError
+from .hull import PLAUSIBLE_EXTENT, VOLUME_TOLERANCE, HullError, filled_volume
 from .hull_fluid import (
     SPHERE_VOLUME_TOLERANCE,
     check_fluid_domain,
     check_volume,
-    filled_volume,
-    fluid_sizes,
     set_fluid_sizes,
 )
-from .sizing import MeshSizing, sizing_preset
+from .sizing import MeshSizing, fluid_and_pml_sizes, sizing_preset
 
 __all__ = ["CAD_SUFFIXES", "MILLIMETRE_SUFFIXES", "build_cad_hull_mesh"]
 
@@ -114,7 +112,7 @@ def build_cad_hull_mesh(
     fluid : FluidDomain, optional
         Medium, clearance (or radius) and PML thickness (a sphere); default: in vacuo.
     sizing : str or MeshSizing, optional
-        Sizes the fluid and the PML (:func:`geometry.hull_fluid.fluid_sizes`).
+        Sizes the fluid and the PML (:func:`geometry.sizing.fluid_and_pml_sizes`).
     element_order : {1, 2}, optional
         Geometric order (2: curved elements that follow the CAD surfaces).
 
@@ -186,7 +184,8 @@ def build_cad_hull_mesh(
             add_physical(3, pml_volumes, names.PML)
             add_physical(2, interface, names.FLUID_PML_INTERFACE)
             add_physical(2, sorted(pml_faces - fluid_faces), names.PML_OUTER)
-            h_fluid, h_pml = fluid_sizes(fluid, preset)
+            h_fluid, h_pml = fluid_and_pml_sizes(fluid.material, fluid.pml_thickness,
+                                                 preset)
             set_fluid_sizes(hull_volumes, wet, pml_volumes, mesh_size=mesh_size * unit,
                             fluid_size=h_fluid * unit, pml_size=h_pml * unit,
                             element_order=element_order)

@@ -35,7 +35,6 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import gmsh
-import numpy as np
 import trimesh
 
 from . import _validate as check
@@ -46,14 +45,14 @@ from .hull import (
     VOLUME_TOLERANCE,
     add_hull_shells,
     check_hull,
+    filled_volume,
     outer_and_cavities,
     with_surface_fallback,
 )
-from .sizing import MeshSizing, fluid_element_size, sizing_preset
+from .sizing import MeshSizing, fluid_and_pml_sizes, sizing_preset
 
-__all__ = ["GRADING_LENGTHS", "SPHERE_VOLUME_TOLERANCE", "build_hull_fluid_mesh", "check_fluid_domain",
-           "check_volume",
-           "filled_volume", "fluid_sizes", "set_fluid_sizes"]
+__all__ = ["GRADING_LENGTHS", "SPHERE_VOLUME_TOLERANCE", "build_hull_fluid_mesh",
+           "check_fluid_domain", "check_volume", "set_fluid_sizes"]
 
 logger = logging.getLogger(__name__)
 
@@ -96,13 +95,6 @@ def _sphere_surfaces(centre: Sequence[float], radius: float) -> list[int]:
     return surfaces
 
 
-def fluid_sizes(fluid: FluidDomain, sizing: MeshSizing) -> tuple[float, float]:
-    """Element sizes of the fluid (from its medium and ``sizing``) and of the PML, m."""
-    h_fluid = fluid_element_size(fluid.material, sizing)
-    return h_fluid, min(h_fluid, max(fluid.pml_thickness / sizing.pml_layers,
-                                     sizing.min_size))
-
-
 def set_fluid_sizes(hull_volumes: Sequence[int], wet_surfaces: Sequence[int],
                     pml_volumes: Sequence[int], *, mesh_size: float, fluid_size: float,
                     pml_size: float, element_order: int) -> None:
@@ -133,21 +125,6 @@ def set_fluid_sizes(hull_volumes: Sequence[int], wet_surfaces: Sequence[int],
     for option, value in (("MeshSizeExtendFromBoundary", 0), ("MeshSizeFromPoints", 0),
                           ("MeshSizeFromCurvature", 0), ("ElementOrder", element_order)):
         gmsh.option.setNumber(f"Mesh.{option}", value)
-
-
-def filled_volume(volumes: Sequence[int]) -> float:
-    """Volume of the elements of gmsh volumes ``volumes``, m^3: Gauss quadrature of the
-    Jacobian, so that curved (order-2) elements count their curved volume."""
-    total, found = 0.0, False
-    for v in volumes:
-        for element_type in gmsh.model.mesh.getElementTypes(3, v):
-            points, weights = gmsh.model.mesh.getIntegrationPoints(element_type, "Gauss4")
-            _, determinants, _ = gmsh.model.mesh.getJacobians(element_type, points, tag=v)
-            total += float(np.sum(np.reshape(determinants, (-1, len(weights))) @ weights))
-            found = True
-    if not found:
-        raise GmshError(f"gmsh produced no tetrahedra in volumes {list(volumes)}")
-    return total
 
 
 #: What to try when a surface hull's region is refused by :func:`check_volume`.
@@ -232,7 +209,7 @@ def build_hull_fluid_mesh(
     lower, upper = (tuple(float(v) for v in b) for b in hull.bounds)
     centre, radius = fluid.sphere(lower, upper)  # type: ignore[arg-type]
     thickness = fluid.pml_thickness
-    h_fluid, h_pml = fluid_sizes(fluid, preset)
+    h_fluid, h_pml = fluid_and_pml_sizes(fluid.material, fluid.pml_thickness, preset)
 
     def build(remesh: bool) -> Path:
         start = time.perf_counter()

@@ -78,6 +78,7 @@ __all__ = [
     "structural_wavelength",
     "structural_element_size",
     "fluid_element_size",
+    "fluid_and_pml_sizes",
 ]
 
 
@@ -365,3 +366,12 @@ def fluid_element_size(fluid: AcousticMedium, sizing: MeshSizing) -> float:
     ``c / (f_max n_f)`` within the bounds, m."""
     h = fluid.sound_speed / (sizing.f_max * sizing.fluid_elements_per_wavelength)
     return min(max(h, sizing.min_size), sizing.fluid_max_size)
+
+
+def fluid_and_pml_sizes(fluid: AcousticMedium, pml_thickness: float,
+                        sizing: MeshSizing) -> tuple[float, float]:
+    """Element sizes of the fluid (:func:`fluid_element_size`) and of a PML ``pml_thickness``
+    thick (m): ``pml_layers`` elements through it, no larger than the fluid's nor smaller
+    than ``min_size``, m."""
+    h_fluid = fluid_element_size(fluid, sizing)
+    return h_fluid, min(h_fluid, max(pml_thickness / sizing.pml_layers, sizing.min_size))
