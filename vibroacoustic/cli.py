@@ -132,16 +132,15 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _solve_case(args: argparse.Namespace) -> int:
     from .case import CaseError, load_case, solve_case
+    from .case.checks import check_groups, mesh_groups
 
     try:
         _check_parallel_options(args)
         case = load_case(args.case, check_mesh=False)  # the schema: nothing written yet
         out = args.out if args.out is not None else Path("results") / case.name
         if case.mesh_build is None:  # the groups against the mesh, before the log too
-            case = load_case(args.case)
-        with _log_file(out, args.verbose):
-            if case.mesh_build is not None:  # [mesh.build]: the mesh is built (and logged)
-                case = load_case(args.case)
+            check_groups(case, mesh_groups(case.mesh_file))
+        with _log_file(out, args.verbose):  # solve_case meshes a [mesh.build] case in here
             result = solve_case(case, out, scheduler=args.scheduler, n_workers=args.workers)
     except CaseError as err:
         print(f"vibroacoustic solve: {args.case}: {err}", file=sys.stderr)

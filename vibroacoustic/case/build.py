@@ -44,7 +44,6 @@ __all__ = ["CaseModel", "CaseOutputs", "build_model"]
 logger = logging.getLogger(__name__)
 
 
-
 class CaseOutputs:
     """``outputs(x, omega) -> {column: value}``: one row of ``results.csv`` from the
     solution ``x`` on the active unknowns at ``omega`` (rad/s).
@@ -348,14 +347,13 @@ def _check_size(case: Case, mesh) -> None:
     Refused when it exceeds the available memory plus the free
     disk of the out-of-core folder, as for the glider
     (:mod:`vibroacoustic.models.size_estimate`)."""
+    from ..mesh import node_count
     from ..solve.iterative import (
         ELASTICITY_P2_NNZ_PER_ROW,
         HELMHOLTZ_P2_NNZ_PER_ROW,
         estimate_factorization_bytes,
     )
     from ..solve.memory import available_memory_bytes, out_of_core_folder, out_of_core_free_bytes
-
-    from ..mesh import node_count
 
     solid = 3 * node_count(mesh, [m.volume for m in case.materials], 2) \
         if case.materials else 0

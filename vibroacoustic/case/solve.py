@@ -94,8 +94,9 @@ def solve_case(case_or_path: Case | str | Path, out_dir: str | Path | None = Non
     from ..results import Panel, result_folder, write_json, write_panel_csv
 
     start = time.perf_counter()
-    case = case_or_path if isinstance(case_or_path, Case) else load_case(case_or_path)
-    case = built_mesh(case)  # [mesh.build] of a Case made in Python (current: no work)
+    # load_case meshes a [mesh.build] case; one made in Python is meshed here
+    case = built_mesh(case_or_path) if isinstance(case_or_path, Case) else \
+        load_case(case_or_path)
     # a Case built or changed in Python has not been through the file's checks
     freqs = check.positive_array("frequencies_hz", case.frequencies_hz)
     executor = _executor(scheduler, n_workers)
