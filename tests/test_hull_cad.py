@@ -22,7 +22,7 @@ from geometry.hull import HullError
 from geometry.hull_cad import build_cad_hull_mesh
 from hull_cases import hull_in_water
 from vibroacoustic.materials import WATER
-from vibroacoustic.mesh import load_mesh
+from vibroacoustic.mesh import boundary_areas, load_mesh, subdomain_volumes
 
 R_MM, L_MM = 95.0, 900.0
 VOLUME = math.pi * (R_MM / 1e3) ** 2 * L_MM / 1e3 + 4 / 3 * math.pi * (R_MM / 1e3) ** 3
@@ -52,13 +52,6 @@ def capsule_step(tmp_path_factory):
     return _write_step(tmp_path_factory.mktemp("cad") / "capsule.step", _capsule)
 
 
-def _tet_volume(mesh, elements):
-    p = mesh.p[:, mesh.t[:4, elements]]
-    e = p[:, 1:] - p[:, :1]
-    return float(np.sum(np.abs(np.einsum("in,in->n", e[:, 0], np.cross(e[:, 1], e[:, 2],
-                                                                       axis=0))) / 6))
-
-
 def test_a_step_hull_in_millimetres_is_meshed_in_metres(capsule_step, tmp_path):
     mesh = load_mesh(build_cad_hull_mesh(capsule_step, tmp_path / "vacuo.msh",
                                          mesh_size=0.02))
@@ -67,7 +60,7 @@ def test_a_step_hull_in_millimetres_is_meshed_in_metres(capsule_step, tmp_path):
     # 95 mm is 0.53 mm; measured 0.38 mm)
     np.testing.assert_allclose(mesh.p.min(axis=1), [-0.095, -0.095, -0.095], atol=1e-3)
     np.testing.assert_allclose(mesh.p.max(axis=1), [0.995, 0.095, 0.095], atol=1e-3)
-    assert _tet_volume(mesh, mesh.subdomains[names.HULL]) == pytest.approx(VOLUME, rel=0.02)
+    assert subdomain_volumes(mesh)[names.HULL] == pytest.approx(VOLUME, rel=0.02)
 
 
 def test_a_step_hull_in_water_gets_its_fluid_and_layer(capsule_step, tmp_path):
@@ -78,14 +71,11 @@ def test_a_step_hull_in_water_gets_its_fluid_and_layer(capsule_step, tmp_path):
     assert set(mesh.boundaries) >= {names.WET_SURFACE, names.FLUID_PML_INTERFACE,
                                     names.PML_OUTER}
     _, radius = fluid.sphere((-0.095, -0.095, -0.095), (0.995, 0.095, 0.095))
-    assert _tet_volume(mesh, mesh.subdomains[names.HULL]) == pytest.approx(VOLUME, rel=0.02)
-    assert _tet_volume(mesh, mesh.subdomains[names.FLUID]) == pytest.approx(
+    assert subdomain_volumes(mesh)[names.HULL] == pytest.approx(VOLUME, rel=0.02)
+    assert subdomain_volumes(mesh)[names.FLUID] == pytest.approx(
         4 / 3 * math.pi * radius ** 3 - VOLUME, rel=0.05)
     # the wet surface is the hull's whole outer surface: its area is the capsule's
-    wet = mesh.boundaries[names.WET_SURFACE]
-    corners = mesh.p[:, mesh.facets[:, wet]]
-    area = 0.5 * np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0],
-                                         corners[:, 2] - corners[:, 0], axis=0), axis=0).sum()
+    area = boundary_areas(mesh)[names.WET_SURFACE]
     exact_area = 2 * math.pi * 0.095 * 0.9 + 4 * math.pi * 0.095 ** 2
     assert area == pytest.approx(exact_area, rel=0.02)
 
@@ -128,7 +118,7 @@ def test_a_hollow_step_hull_is_meshed_in_vacuo(tmp_path):
     step = _write_step(tmp_path / "hollow.step", _hollow)
     mesh = load_mesh(build_cad_hull_mesh(step, tmp_path / "hollow.msh", mesh_size=0.01))
     exact = 4 / 3 * math.pi * (0.1 ** 3 - 0.09 ** 3)
-    assert _tet_volume(mesh, mesh.subdomains[names.HULL]) == pytest.approx(exact, rel=0.02)
+    assert subdomain_volumes(mesh)[names.HULL] == pytest.approx(exact, rel=0.02)
 
 
 CAD_CASE = """

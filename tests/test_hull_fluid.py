@@ -31,7 +31,7 @@ from geometry import FluidDomain, names  # noqa: E402
 from geometry.hull_fluid import build_hull_fluid_mesh  # noqa: E402
 from vibroacoustic.case import solve_case  # noqa: E402
 from vibroacoustic.materials import WATER  # noqa: E402
-from vibroacoustic.mesh import load_mesh  # noqa: E402
+from vibroacoustic.mesh import load_mesh, subdomain_volumes  # noqa: E402
 
 CASE = """
 [case]
@@ -85,21 +85,13 @@ def test_a_capsule_hull_gets_its_fluid_and_layer(tmp_path):
     assert set(mesh.boundaries) >= {names.WET_SURFACE, names.FLUID_PML_INTERFACE,
                                     names.PML_OUTER}
     _, radius = fluid.sphere(*(tuple(b) for b in hull.bounds))
-    filled = {name: _volume(mesh, mesh.subdomains[name]) for name in
-              (names.HULL, names.FLUID, names.PML)}
+    filled = subdomain_volumes(mesh)
     assert filled[names.HULL] == pytest.approx(hull.volume, rel=0.02)
     assert filled[names.FLUID] == pytest.approx(4 / 3 * math.pi * radius ** 3 - hull.volume,
                                                 rel=0.05)
     outer = radius + fluid.pml_thickness
     assert filled[names.PML] == pytest.approx(4 / 3 * math.pi * (outer ** 3 - radius ** 3),
                                               rel=0.05)
-
-
-def _volume(mesh, elements):
-    p = mesh.p[:, mesh.t[:4, elements]]  # (3, 4, n): the vertices of each tetrahedron
-    edges = p[:, 1:] - p[:, :1]
-    return float(np.sum(np.abs(np.einsum("in,in->n", edges[:, 0],
-                                         np.cross(edges[:, 1], edges[:, 2], axis=0))) / 6))
 
 
 @pytest.mark.parametrize("kwargs, match", [
