@@ -34,6 +34,9 @@ hull_fluid
 hull_cad
     :func:`build_cad_hull_mesh`: STEP, IGES or BREP hulls through OpenCASCADE, in vacuo
     or with fluid and PML.
+hull_glider
+    :class:`HullGlider`: the glider's section (internals, rings, wings) placed in a
+    user's hull, and :func:`build_hull_glider_mesh`.
 render
     :func:`render_mesh_png`: a PNG picture of a mesh's surfaces.
 
@@ -60,6 +63,7 @@ _HULL_NAMES = ("HullError", "HullProperties", "load_hull", "check_hull", "hull_p
                "build_hull_mesh")
 _HULL_FLUID_NAMES = ("build_hull_fluid_mesh",)
 _HULL_CAD_NAMES = ("build_cad_hull_mesh",)
+_HULL_GLIDER_NAMES = ("HullGlider", "build_hull_glider_mesh")
 
 __all__ = [
     "names",
@@ -84,6 +88,7 @@ __all__ = [
     *_HULL_NAMES,
     *_HULL_FLUID_NAMES,
     *_HULL_CAD_NAMES,
+    *_HULL_GLIDER_NAMES,
 ]
 
 
@@ -100,4 +105,8 @@ def __getattr__(name: str) -> object:
         from . import hull_cad
 
         return getattr(hull_cad, name)
+    if name in _HULL_GLIDER_NAMES:
+        from . import hull_glider
+
+        return getattr(hull_glider, name)
     raise AttributeError(f"module 'geometry' has no attribute {name!r}")

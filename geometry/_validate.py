@@ -11,7 +11,10 @@ from __future__ import annotations
 import math
 import numbers
 
-__all__ = ["fail", "real_number", "positive", "non_negative", "in_interval"]
+__all__ = ["LENGTH_UNITS", "fail", "real_number", "positive", "non_negative", "in_interval"]
+
+#: Length units a file's coordinates may be in, and their size in metres.
+LENGTH_UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254, "ft": 0.3048}
 
 
 def fail(name: str, value: object, allowed: str) -> ValueError:

@@ -29,6 +29,7 @@ from ._files import atomic_write
 if TYPE_CHECKING:
     from .fluid import FluidDomain
     from .glider import GliderGeometry
+    from .hull_glider import HullGlider
     from .rings import RingGeometry
     from .sizing import MeshSizing
 
@@ -143,13 +144,15 @@ def cached_mesh(
 
 
 def cached_glider_mesh(
-    glider: GliderGeometry | None = None,
+    glider: GliderGeometry | HullGlider | None = None,
     *,
     fluid: FluidDomain | None = None,
     sizing: str | MeshSizing = "coarse",
     cache_dir: str | os.PathLike[str] | None = None,
 ) -> Path:
-    """:func:`geometry.glider_mesh.build_glider_mesh` through the cache.
+    """:func:`geometry.glider_mesh.build_glider_mesh` through the cache
+    (:func:`geometry.hull_glider.build_hull_glider_mesh` for a
+    :class:`~geometry.hull_glider.HullGlider`).
 
     The three isolation configurations share one mesh, so there is one entry per
     geometry, fluid and sizing.
@@ -162,10 +165,19 @@ def cached_glider_mesh(
     sizing = sizing_preset(sizing)
     params = {"glider": glider, "fluid": fluid,
               "sizing": sizing if fluid is not None else _structure_sizing(sizing)}
-    return cached_mesh(
-        "glider" if fluid is None else "glider-fluid",
+    if isinstance(glider, GliderGeometry):
+        return cached_mesh(
+            "glider" if fluid is None else "glider-fluid",
+            params,
+            lambda path: build_glider_mesh(path, glider, fluid=fluid, sizing=sizing),
+            cache_dir,
+        )
+    from .hull_glider import build_hull_glider_mesh
+
+    return cached_mesh(  # a HullGlider: its key holds the hull file's digest
+        "hull-glider" if fluid is None else "hull-glider-fluid",
         params,
-        lambda path: build_glider_mesh(path, glider, fluid=fluid, sizing=sizing),
+        lambda path: build_hull_glider_mesh(path, glider, fluid=fluid, sizing=sizing),
         cache_dir,
     )
 

@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, fields
+from typing import TYPE_CHECKING
 
 import gmsh
 
@@ -53,10 +54,15 @@ from . import names
 from ._gmsh import GmshError, gmsh_session
 from .rings import MIN_GAP_ANGLE, RingGeometry, add_ring
 
+if TYPE_CHECKING:
+    from .hull_glider import HullGlider
+
 __all__ = [
     "GliderGeometry",
     "PartGeometry",
     "add_glider_volumes",
+    "add_internal_volumes",
+    "solid_properties",
     "part_geometry",
     "MIN_PART_SIZE",
 ]
@@ -222,6 +228,13 @@ class GliderGeometry:
         check :func:`vibroacoustic.mesh.resolution.mesh_resolution`."""
         return {names.FRAME: self.hull_thickness, names.WING: self.wing_thickness}
 
+    @property
+    def section(self) -> GliderGeometry:
+        """The dimensions of the section's parts: the geometry itself (a
+        :class:`~geometry.hull_glider.HullGlider` gives the section it fitted to its
+        hull)."""
+        return self
+
     def as_dict(self) -> dict[str, float]:
         """The parameters as a plain dict (for caching and metadata)."""
         return asdict(self)
@@ -296,13 +309,14 @@ class PartGeometry:
     inertia_per_density: tuple[tuple[float, float, float], ...]
 
 
-def add_glider_volumes(glider: GliderGeometry) -> dict[str, list[int]]:
-    """Add the structural volumes to the current OCC model (not fragmented, not synced).
+def add_internal_volumes(glider: GliderGeometry) -> dict[str, list[int]]:
+    """Add the parts inside the hull to the current OCC model (not fragmented, not
+    synced): power module, ring 1, battery with its sleeve and ring 2.
 
     Returns
     -------
     dict
-        Volume name to OCC volume tags (the wing has two).
+        Volume name to OCC volume tags, one each.
     """
     occ = gmsh.model.occ
     g = glider
@@ -318,6 +332,23 @@ def add_glider_volumes(glider: GliderGeometry) -> dict[str, list[int]]:
     out, _ = occ.cut([(3, body)], [(3, bore)])
     vols[names.BATTERY] = [t for d, t in out if d == 3]
     vols[names.RING2] = [add_ring(g.ring2, g.ring2_centre - 0.5 * g.ring2_width)]
+    if len(vols[names.BATTERY]) != 1:
+        raise GmshError(f"building 'battery' gave {len(vols[names.BATTERY])} volumes, "
+                        "expected 1")
+    return vols
+
+
+def add_glider_volumes(glider: GliderGeometry) -> dict[str, list[int]]:
+    """Add the structural volumes to the current OCC model (not fragmented, not synced).
+
+    Returns
+    -------
+    dict
+        Volume name to OCC volume tags (the wing has two).
+    """
+    occ = gmsh.model.occ
+    g = glider
+    vols = add_internal_volumes(g)
     x0, x1 = g.hull_extent
     xi0, xi1 = g.hull_inner_extent
     shell = occ.addCylinder(x0, 0, 0, x1 - x0, 0, 0, g.hull_radius)
@@ -330,14 +361,14 @@ def add_glider_volumes(glider: GliderGeometry) -> dict[str, list[int]]:
     tool = occ.addCylinder(x0 - 1.0, 0, 0, x1 - x0 + 2.0, 0, 0, g.hull_radius)
     out, _ = occ.cut([(3, plate)], [(3, tool)])
     vols[names.WING] = [t for d, t in out if d == 3]
-    expected = {names.BATTERY: 1, names.FRAME: 1, names.WING: 2}
+    expected = {names.FRAME: 1, names.WING: 2}
     for name, n in expected.items():
         if len(vols[name]) != n:
             raise GmshError(f"building {name!r} gave {len(vols[name])} volumes, expected {n}")
     return vols
 
 
-def part_geometry(glider: GliderGeometry) -> dict[str, PartGeometry]:
+def part_geometry(glider: GliderGeometry | HullGlider) -> dict[str, PartGeometry]:
     """Volume, centroid and inertia per unit density of every structural part.
 
     Computed from the exact CAD solids (OpenCASCADE), not from a mesh; a part made of
@@ -346,42 +377,48 @@ def part_geometry(glider: GliderGeometry) -> dict[str, PartGeometry]:
 
     Parameters
     ----------
-    glider : GliderGeometry
-        The dimensions.
+    glider : GliderGeometry or geometry.hull_glider.HullGlider
+        The dimensions, or a user's hull with the section placed in it (its solids are
+        the faceted hull's, :meth:`~geometry.hull_glider.HullGlider.part_geometry`).
 
     Returns
     -------
     dict
         Volume name (:data:`geometry.names.STRUCTURE_VOLUMES`) to :class:`PartGeometry`.
     """
-    out: dict[str, PartGeometry] = {}
+    if not isinstance(glider, GliderGeometry):
+        return glider.part_geometry()
     with gmsh_session("glider-properties"):
         vols = add_glider_volumes(glider)
         gmsh.model.occ.synchronize()
-        for name, tags in vols.items():
-            vol = 0.0
-            first = [0.0, 0.0, 0.0]
-            second = [[0.0] * 3 for _ in range(3)]
-            for t in tags:
-                v = gmsh.model.occ.getMass(3, t)
-                c = gmsh.model.occ.getCenterOfMass(3, t)
-                j = gmsh.model.occ.getMatrixOfInertia(3, t)  # about the entity's own CoG
-                vol += v
-                for i in range(3):
-                    first[i] += v * c[i]
-                # shift each piece's inertia to the origin (parallel axes), per unit density
-                for i in range(3):
-                    for k in range(3):
-                        shift = (sum(cc * cc for cc in c) if i == k else 0.0) - c[i] * c[k]
-                        second[i][k] += j[3 * i + k] + v * shift
-            cog = tuple(f / vol for f in first)
-            inertia = tuple(
-                tuple(
-                    second[i][k] - vol * ((sum(cc * cc for cc in cog) if i == k else 0.0)
-                                          - cog[i] * cog[k])
-                    for k in range(3)
-                )
-                for i in range(3)
-            )
-            out[name] = PartGeometry(vol, cog, inertia)  # type: ignore[arg-type]
-    return out
+        return {name: solid_properties(tags) for name, tags in vols.items()}
+
+
+def solid_properties(tags: list[int]) -> PartGeometry:
+    """Volume, centroid and inertia per unit density of the OCC volumes ``tags`` taken as
+    one part (synchronised model)."""
+    vol = 0.0
+    first = [0.0, 0.0, 0.0]
+    second = [[0.0] * 3 for _ in range(3)]
+    for t in tags:
+        v = gmsh.model.occ.getMass(3, t)
+        c = gmsh.model.occ.getCenterOfMass(3, t)
+        j = gmsh.model.occ.getMatrixOfInertia(3, t)  # about the entity's own CoG
+        vol += v
+        for i in range(3):
+            first[i] += v * c[i]
+        # shift each piece's inertia to the origin (parallel axes), per unit density
+        for i in range(3):
+            for k in range(3):
+                shift = (sum(cc * cc for cc in c) if i == k else 0.0) - c[i] * c[k]
+                second[i][k] += j[3 * i + k] + v * shift
+    cog = tuple(f / vol for f in first)
+    inertia = tuple(
+        tuple(
+            second[i][k] - vol * ((sum(cc * cc for cc in cog) if i == k else 0.0)
+                                  - cog[i] * cog[k])
+            for k in range(3)
+        )
+        for i in range(3)
+    )
+    return PartGeometry(vol, cog, inertia)  # type: ignore[arg-type]

@@ -56,6 +56,10 @@ __all__ = [
     "MeshReport",
     "build_glider_mesh",
     "glider_element_sizes",
+    "mesh_glider",
+    "count_vertices",
+    "adjacent_volume_groups",
+    "INTERFACES",
     "fold_limit",
     "battery_sleeve_size",
     "GROWTH",
@@ -244,23 +248,33 @@ def _fragment(groups: Mapping[str, list[int]]) -> dict[str, list[int]]:
     return result
 
 
-def _classify_surfaces(
-    glider: GliderGeometry, vols: Mapping[str, list[int]], with_fluid: bool
-) -> dict[str, list[int]]:
+#: Surface groups that are the interface of two volume groups.
+INTERFACES = {
+    names.RING1_INNER: {names.POWER_MODULE, names.RING1},
+    names.RING1_OUTER: {names.RING1, names.BATTERY},
+    names.RING2_INNER: {names.BATTERY, names.RING2},
+    names.RING2_OUTER: {names.RING2, names.FRAME},
+    names.FRAME_WING: {names.FRAME, names.WING},
+    names.FLUID_PML_INTERFACE: {names.FLUID, names.PML},
+}
+
+
+def adjacent_volume_groups(vols: Mapping[str, list[int]]) -> dict[int, set[str]]:
+    """The volume groups on either side of every surface of the synced model."""
     name_of = {t: name for name, tags in vols.items() for t in tags}
     adjacent: dict[int, set[str]] = {}
     for _, s in gmsh.model.getEntities(2):
         up, _ = gmsh.model.getAdjacencies(2, s)
         adjacent[s] = {name_of[v] for v in up if v in name_of}
-    pairs = {
-        names.RING1_INNER: {names.POWER_MODULE, names.RING1},
-        names.RING1_OUTER: {names.RING1, names.BATTERY},
-        names.RING2_INNER: {names.BATTERY, names.RING2},
-        names.RING2_OUTER: {names.RING2, names.FRAME},
-        names.FRAME_WING: {names.FRAME, names.WING},
-        names.FLUID_PML_INTERFACE: {names.FLUID, names.PML},
-    }
-    out: dict[str, list[int]] = {k: [s for s, a in adjacent.items() if a == v] for k, v in pairs.items()}
+    return adjacent
+
+
+def _classify_surfaces(
+    glider: GliderGeometry, vols: Mapping[str, list[int]], with_fluid: bool
+) -> dict[str, list[int]]:
+    adjacent = adjacent_volume_groups(vols)
+    out: dict[str, list[int]] = {k: [s for s, a in adjacent.items() if a == v]
+                                 for k, v in INTERFACES.items()}
     g = glider
     tol = 1e-6 + 1e-5 * g.hull_radius  # OCC pads bounding boxes by ~1e-7 m
     x0, x1 = g.hull_extent
@@ -440,38 +454,10 @@ def build_glider_mesh(
         vols = _fragment(vols)
         occ.synchronize()
         surfaces = _classify_surfaces(glider, vols, fluid is not None)
-        for name, tags in vols.items():
-            add_physical(3, tags, name)
-        for name, tags in surfaces.items():
-            add_physical(2, tags, name)
-        _check_volume_tagging()
-        set_mesh_options(
-            size_min=sizing.min_size,
-            size_max=max(sizes.values()),
-            order=sizing.element_order,
-            curvature_elements=sizing.curvature_elements,
-        )
-        gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
-        extra = (_graded_fields(glider, sizing, vols, sizes)
-                 if isinstance(sizing, GradedSizing) else None)
-        _size_fields(vols, surfaces, sizes, extra)
-        gmsh.model.mesh.generate(3)
-        straightened = 0
-        if sizing.element_order == 2:
-            gmsh.model.mesh.setOrder(2)
-            straightened = straighten_inverted_tetrahedra()
-        elements = {}
-        for name, tags in vols.items():
-            n = 0
-            for t in tags:
-                _, etags, _ = gmsh.model.mesh.getElements(3, t)
-                n += sum(len(e) for e in etags)
-            elements[name] = n
-        node_tags, _, _ = gmsh.model.mesh.getNodes()
-        nodes = len(node_tags)
-        out = write_msh(path)
+        elements, nodes, out, straightened = mesh_glider(path, glider, sizing, sizes, vols,
+                                                         surfaces)
     seconds = time.perf_counter() - start
-    vertices = nodes if sizing.element_order == 1 else _count_vertices(out)
+    vertices = nodes if sizing.element_order == 1 else count_vertices(out)
     report = MeshReport(out, elements, nodes, vertices, seconds, sizes, sphere, box,
                         {"straightened": straightened})
     logger.info(
@@ -481,7 +467,50 @@ def build_glider_mesh(
     return report
 
 
-def _count_vertices(path: Path) -> int:
+def mesh_glider(path: str | os.PathLike[str], glider: GliderGeometry, sizing: MeshSizing,
+                sizes: Mapping[str, float], vols: Mapping[str, list[int]],
+                surfaces: Mapping[str, list[int]]) -> tuple[dict[str, int], int, Path, int]:
+    """Name the groups of the fragmented, synced model, mesh it with the sizes of
+    :func:`glider_element_sizes` (``glider`` the section's dimensions) and write ``path``.
+
+    Returns
+    -------
+    tuple
+        Tetrahedra per volume group, node count, the file written and the number of
+        inverted curved tetrahedra straightened.
+    """
+    for name, tags in vols.items():
+        add_physical(3, tags, name)
+    for name, tags in surfaces.items():
+        add_physical(2, tags, name)
+    _check_volume_tagging()
+    set_mesh_options(
+        size_min=sizing.min_size,
+        size_max=max(sizes.values()),
+        order=sizing.element_order,
+        curvature_elements=sizing.curvature_elements,
+    )
+    gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
+    extra = (_graded_fields(glider, sizing, vols, sizes)
+             if isinstance(sizing, GradedSizing) else None)
+    _size_fields(vols, surfaces, sizes, extra)
+    gmsh.model.mesh.generate(3)
+    straightened = 0
+    if sizing.element_order == 2:
+        gmsh.model.mesh.setOrder(2)
+        straightened = straighten_inverted_tetrahedra()
+    elements = {}
+    for name, tags in vols.items():
+        n = 0
+        for t in tags:
+            _, etags, _ = gmsh.model.mesh.getElements(3, t)
+            n += sum(len(e) for e in etags)
+        elements[name] = n
+    node_tags, _, _ = gmsh.model.mesh.getNodes()
+    return elements, len(node_tags), write_msh(path), straightened
+
+
+def count_vertices(path: Path) -> int:
     import meshio
     import numpy as np
 

@@ -30,6 +30,7 @@ from . import _validate as check
 from . import names
 from ._gmsh import GmshError, add_physical, gmsh_session, write_msh
 from ._media import ElasticMedium
+from ._validate import LENGTH_UNITS
 
 __all__ = [
     "HullError",
@@ -47,7 +48,7 @@ __all__ = [
 logger = logging.getLogger(__name__)
 
 #: Length units a surface file may be in, and their size in metres.
-UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254, "ft": 0.3048}
+UNITS = LENGTH_UNITS
 
 #: Plausible largest extent of a glider hull, m. Outside it the units are probably wrong.
 PLAUSIBLE_EXTENT = (0.05, 50.0)

@@ -42,7 +42,7 @@ from .hull_fluid import (
 )
 from .sizing import MeshSizing, fluid_and_pml_sizes, sizing_preset
 
-__all__ = ["CAD_SUFFIXES", "MILLIMETRE_SUFFIXES", "build_cad_hull_mesh"]
+__all__ = ["CAD_SUFFIXES", "MILLIMETRE_SUFFIXES", "build_cad_hull_mesh", "import_solids"]
 
 logger = logging.getLogger(__name__)
 
@@ -67,7 +67,7 @@ def _faces(volumes: Sequence[int]) -> set[int]:
                                                       combined=False, oriented=False)}
 
 
-def _import_solids(source: str, scale: float) -> list[int]:
+def import_solids(source: str, scale: float) -> list[int]:
     """The solids of ``source`` in the current model, in its units (``scale`` metres)."""
     occ = gmsh.model.occ
     try:
@@ -145,7 +145,7 @@ def build_cad_hull_mesh(
     start = time.perf_counter()
     occ = gmsh.model.occ
     with gmsh_session("cad_hull"):
-        solids = _import_solids(str(source_path), scale)
+        solids = import_solids(str(source_path), scale)
         cad_volume = scale ** 3 * sum(occ.getMass(3, v) for v in solids)  # m^3
         fluid_volumes: list[int] = []
         pml_volumes: list[int] = []

@@ -36,6 +36,7 @@ from typing import TYPE_CHECKING, Any, TypeAlias, cast
 
 import numpy as np
 
+from geometry.glider import GliderGeometry
 from geometry.sizing import MeshSizing, fluid_element_size, sizing_preset
 from vibroacoustic.conventions import acceleration_level_db, insertion_loss_db
 from vibroacoustic.models.drives import DEFAULT_DRIVES, DRIVES as DRIVE_LOADS, check_drives
@@ -53,6 +54,8 @@ from vibroacoustic.lumped.glider import LumpedGlider, lumped_glider
 
 if TYPE_CHECKING:
     import xarray as xr
+
+    from geometry.hull_glider import HullGlider
 
 __all__ = [
     "FREQ_HZ",
@@ -129,12 +132,17 @@ class GliderModel:
     buoyancy : {"neutral", "paper"}
         Module densities: a neutrally buoyant section (default) or the paper's
         all-aluminium parts.
+    glider : GliderGeometry or HullGlider, optional
+        The glider's dimensions (default the built-in glider's), or the section placed in
+        a user's hull (:class:`geometry.hull_glider.HullGlider`; in vacuo and in water:
+        :data:`SPLIT_MEDIA` need box fluid domains, which a hull glider has not).
     """
 
     damping: str | float = "viscoelastic"
     drives: tuple[str, ...] = DRIVES
     surface_average: str = "rms"
     buoyancy: str = "neutral"
+    glider: GliderGeometry | HullGlider | None = None
 
     def __post_init__(self) -> None:
         damping = self.damping
@@ -147,6 +155,26 @@ class GliderModel:
             raise ValueError(f"damping={damping!r} is not allowed: must be one of "
                              f"{list(DAMPING_CHOICES)} or a loss factor >= 0")
         object.__setattr__(self, "drives", check_drives(self.drives))
+        from geometry.hull_glider import HullGlider
+
+        if self.glider is not None and not isinstance(self.glider,
+                                                      (GliderGeometry, HullGlider)):
+            raise ValueError(f"glider of type {type(self.glider).__name__} is not allowed: "
+                             "must be a geometry.GliderGeometry or a geometry.HullGlider")
+
+    @property
+    def is_hull_variant(self) -> bool:
+        """Whether the glider is a user's hull (:class:`~geometry.hull_glider.HullGlider`)."""
+        return self.glider is not None and not isinstance(self.glider, GliderGeometry)
+
+    def check_media(self, media: Sequence[str]) -> None:
+        """Refuse, before anything runs, a medium this model cannot sweep: the
+        :data:`SPLIT_MEDIA` on a hull glider (their upper bands are boxes)."""
+        split = [m for m in media if m in SPLIT_MEDIA]
+        if split and self.is_hull_variant:
+            raise ValueError(f"media {split} are not allowed with a hull glider: their bands "
+                             "above the sphere's are box fluid domains, and a hull glider's "
+                             "fluid is a sphere; sweep vacuum and water")
 
     @property
     def rubber(self) -> SolidMaterial:
@@ -164,9 +192,10 @@ class GliderModel:
 
     def sweep_options(self) -> dict[str, Any]:
         """Keyword arguments of :class:`~vibroacoustic.models.glider.GliderSweep`."""
-        return {"rubber": self.rubber, "structure_material": self.structure,
-                "drives": self.drives, "surface_average": self.surface_average,
-                "buoyancy": self.buoyancy}
+        options = {"rubber": self.rubber, "structure_material": self.structure,
+                   "drives": self.drives, "surface_average": self.surface_average,
+                   "buoyancy": self.buoyancy}
+        return options if self.glider is None else {**options, "glider": self.glider}
 
     def describe(self) -> str:
         """One line for captions: damping, surface average, buoyancy."""
@@ -182,7 +211,8 @@ class GliderModel:
                    else "mean |a| over the wing front")
         buoyancy = ("neutrally buoyant" if self.buoyancy == "neutral"
                     else "all-aluminium (paper) densities")
-        return f"{damping}; {average}; {buoyancy}"
+        hull = f"; hull {Path(self.glider.hull).name}" if self.is_hull_variant else ""  # type: ignore[union-attr]
+        return f"{damping}; {average}; {buoyancy}{hull}"
 
     def as_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -266,7 +296,7 @@ def glider_study(name: str, media: Sequence[str], panels: PanelBuilder, *,
 
 def _lumped(model: GliderModel) -> LumpedGlider:
     """The lumped model of the same rubber and densities as the finite-element sweep."""
-    return lumped_glider(rubber=model.rubber, buoyancy=model.buoyancy,
+    return lumped_glider(model.glider, rubber=model.rubber, buoyancy=model.buoyancy,
                          structure=model.structure)
 
 
@@ -319,6 +349,7 @@ def run_media(media: Sequence[str], mesh: str, freq_hz: Sequence[float] | np.nda
     model : GliderModel, optional
         Damping, drives, surface average and buoyancy of the sweeps.
     """
+    model.check_media(media)
     freq = np.asarray(freq_hz, dtype=float)
     options = dict(sweep_options or {})
     reserved = sorted(set(options) & {"frequencies_hz", "configurations", "snapshots_hz",

@@ -400,10 +400,11 @@ def test_cli_sweep_options_are_checked(study, argv, message, capsys):
     (["--paper"], {"paper": True}),
     (["--damping", "none", "--drives", "x,rx", "--surface-average", "mean_abs"],
      {"model": {"damping": "none", "drives": ("x", "rx"), "surface_average": "mean_abs",
-                "buoyancy": "neutral"}}),
+                "buoyancy": "neutral", "glider": None}}),
     (["--paper", "--damping", "0.1"],
      {"paper": True, "model": {"damping": 0.1, "drives": ("x",),
-                               "surface_average": "mean_abs", "buoyancy": "paper"}}),
+                               "surface_average": "mean_abs", "buoyancy": "paper",
+                               "glider": None}}),
 ])
 def test_cli_passes_the_glider_model(tmp_path, monkeypatch, flags, expected):
     """--paper, --damping, --drives, --surface-average and --buoyancy reach a glider study as

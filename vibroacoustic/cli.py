@@ -14,6 +14,7 @@ import time
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
+from geometry._validate import LENGTH_UNITS as HULL_UNITS
 from geometry.sizing import PRESETS
 
 from . import __version__
@@ -79,6 +80,13 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument("--buoyancy", choices=("neutral", "paper"), default=None,
                        help="glider studies: neutrally buoyant modules (default) or the "
                        "paper's all-aluminium densities")
+    study.add_argument("--hull", type=Path, default=None, metavar="FILE",
+                       help="glider studies: place the glider's section in this hull "
+                       "(STL, OBJ, PLY, STEP, IGES or BREP: the closed outer surface, axis "
+                       "along x; docs/hull_variants.md) instead of the built-in hull")
+    study.add_argument("--hull-units", choices=tuple(HULL_UNITS), default="m",
+                       help="length unit of an STL, OBJ or PLY --hull (default m; CAD files "
+                       "declare theirs)")
     study.add_argument("--freq-min", type=float, default=None, metavar="HZ",
                        help="lowest frequency, Hz (with --freq-max and --freq-count)")
     study.add_argument("--freq-max", type=float, default=None, metavar="HZ",
@@ -110,6 +118,10 @@ def build_parser() -> argparse.ArgumentParser:
                       help="mesh preset (default: coarse)")
     mesh.add_argument("--medium", choices=tuple(MEDIA), default="vacuum",
                       help="glider only: add a fluid sphere and PML of this medium")
+    mesh.add_argument("--hull", type=Path, default=None, metavar="FILE",
+                      help="glider only: place the section in this hull (as for 'study')")
+    mesh.add_argument("--hull-units", choices=tuple(HULL_UNITS), default="m",
+                      help="length unit of an STL, OBJ or PLY --hull (default m)")
     mesh.add_argument("--out", type=Path, default=Path("results") / "mesh", metavar="DIR",
                       help="output folder (default: ./results/mesh)")
 
@@ -276,6 +288,8 @@ def _model_option(args: argparse.Namespace, damping: str | float | None):
         changes["surface_average"] = args.surface_average
     if args.buoyancy is not None:
         changes["buoyancy"] = args.buoyancy
+    if getattr(args, "hull", None) is not None:
+        changes["glider"] = _hull_glider(args)
     if not changes:
         return None
     import dataclasses
@@ -283,6 +297,17 @@ def _model_option(args: argparse.Namespace, damping: str | float | None):
     from studies._glider import DEFAULT_MODEL, PAPER_MODEL
 
     return dataclasses.replace(PAPER_MODEL if args.paper else DEFAULT_MODEL, **changes)
+
+
+def _hull_glider(args: argparse.Namespace):
+    """The :class:`geometry.HullGlider` of --hull and --hull-units (read and fitted once)."""
+    from geometry.hull_glider import HullGlider
+
+    cached = getattr(args, "_hull_glider", None)
+    if cached is None:
+        cached = HullGlider(str(args.hull), units=args.hull_units)
+        args._hull_glider = cached
+    return cached
 
 
 def _sweep_options(args: argparse.Namespace) -> dict:
@@ -339,7 +364,7 @@ def _run_studies(args: argparse.Namespace) -> int:
         damping = _damping_option(args.damping)
         model = _model_option(args, damping)
         glider_flags = _model_option(args, None) is not None
-    except ValueError as err:
+    except (ValueError, OSError) as err:  # OSError: a --hull file that cannot be read
         print(f"vibroacoustic study: {err}", file=sys.stderr)
         return 2
     plans = []  # every study's options are checked before anything is written
@@ -352,7 +377,7 @@ def _run_studies(args: argparse.Namespace) -> int:
                 ("mesh", args.mesh, "--mesh"), ("freq_hz", freq_hz, "--freq-*"),
                 ("paper", args.paper or None, "--paper"),
                 ("model", model if glider or glider_flags else None,
-                 "--drives/--surface-average/--buoyancy"),
+                 "--drives/--surface-average/--buoyancy/--hull"),
                 ("damping", None if glider else damping, "--damping")):
             if value is None:
                 continue
@@ -368,6 +393,12 @@ def _run_studies(args: argparse.Namespace) -> int:
             print(f"vibroacoustic study: {name} takes no --scheduler/--workers",
                   file=sys.stderr)
             return 2
+        if "model" in options and hasattr(module, "MEDIA"):
+            try:  # a hull glider sweeps no air: say so before the other media run
+                options["model"].check_media(module.MEDIA)
+            except ValueError as err:
+                print(f"vibroacoustic study: {name}: {err}", file=sys.stderr)
+                return 2
         plans.append((name, module, options))
     with logging_redirect_tqdm(), _log_file(args.out, args.verbose):
         for name, module, options in tqdm(plans, desc="studies", unit="study",
@@ -393,11 +424,16 @@ def _write_mesh(args: argparse.Namespace) -> int:
     from geometry.render import render_mesh_png
 
     glider = GliderGeometry()
+    if args.hull is not None and args.part != "glider":
+        raise ValueError(f"--hull is not allowed with part={args.part!r}: only the glider has "
+                         "a hull")
     if args.part == "glider":
         material = MEDIA[args.medium]
         fluid = None if material is None else FluidDomain(material=material)
-        path = cached_glider_mesh(glider, fluid=fluid, sizing=args.preset)
-        stem = f"glider_{args.preset}_{args.medium}"
+        body = glider if args.hull is None else _hull_glider(args)
+        path = cached_glider_mesh(body, fluid=fluid, sizing=args.preset)
+        stem = (f"glider_{args.preset}_{args.medium}" if args.hull is None
+                else f"{args.hull.stem}_{args.preset}_{args.medium}")
     else:
         ring = glider.ring1 if args.part == "ring1" else glider.ring2
         fraction = {"coarse": 1.0, "reference": 0.5, "fine": 1.0 / 3.0}[args.preset]

@@ -64,7 +64,7 @@ import logging
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -81,6 +81,9 @@ from ..models.isolation import (
     material_map,
     part_properties,
 )
+
+if TYPE_CHECKING:
+    from geometry.hull_glider import HullGlider
 
 __all__ = [
     "STATIC_HZ",
@@ -314,7 +317,7 @@ def _damping_label(material: SolidMaterial) -> dict[str, Any]:
                 ("high_frequency_ratio", "relaxation_time_s", "order"), model.parameters))}
 
 
-def lumped_glider(glider: GliderGeometry | None = None, *,
+def lumped_glider(glider: GliderGeometry | HullGlider | None = None, *,
                   rubber: SolidMaterial | None = None, buoyancy: str = "neutral",
                   structure: SolidMaterial | None = None) -> LumpedGlider:
     """Masses from the geometry, ring stiffness from the ring study (two rings, each in
@@ -322,8 +325,9 @@ def lumped_glider(glider: GliderGeometry | None = None, *,
 
     Parameters
     ----------
-    glider : GliderGeometry, optional
-        Dimensions, m (default the paper's).
+    glider : GliderGeometry or HullGlider, optional
+        Dimensions, m (default the paper's), or the section placed in a user's hull (the
+        masses are its parts', the rings its section's).
     rubber : SolidMaterial, optional
         The rings' rubber where a configuration isolates, with its damping: a loss factor
         and/or a viscoelastic model enter as ``(1 + i eta) g(omega)`` of the springs.
@@ -349,7 +353,7 @@ def lumped_glider(glider: GliderGeometry | None = None, *,
     """
     start = time.perf_counter()
     g = GliderGeometry() if glider is None else glider
-    stiffness, ring_meshes = _ring_stiffness(g, rubber, structure)
+    stiffness, ring_meshes = _ring_stiffness(g.section, rubber, structure)
     chains: dict[str, dict[str, FreeGliderChain]] = {d: {} for d in DRIVE_DIRECTIONS}
     masses: dict[str, list[float]] = {}
     springs: dict[str, dict[str, dict[str, float]]] = {d: {} for d in DRIVE_DIRECTIONS}

@@ -114,6 +114,8 @@ from .isolation import (
 if TYPE_CHECKING:
     import distributed
 
+    from geometry.hull_glider import HullGlider
+
     from ..physics.acoustics import PMLProfile
     from ..system import AcousticModel, CoupledModel
     from ..mesh.resolution import MeshResolution
@@ -149,8 +151,8 @@ class GliderSweep:
         paper's "in air": no fluid loading.
     sizing : str or geometry.sizing.MeshSizing, optional
         Mesh preset (``coarse``, ``reference``, ``fine``) or explicit sizing.
-    glider : geometry.glider.GliderGeometry, optional
-        Dimensions (default the paper's).
+    glider : geometry.glider.GliderGeometry or geometry.hull_glider.HullGlider, optional
+        Dimensions (default the paper's), or the section placed in a user's hull.
     drives : sequence of str, optional
         Drives of :data:`~vibroacoustic.models.drives.DRIVES` on the ``drive`` face (front
         of the power module), each a right-hand side of the same solve: ``x``, ``y``,
@@ -198,7 +200,7 @@ class GliderSweep:
 
     def __init__(self, configuration_names: Sequence[str] = CONFIGURATIONS,
                  medium: str = "vacuum", sizing: str | MeshSizing = "coarse",
-                 glider: GliderGeometry | None = None,
+                 glider: GliderGeometry | HullGlider | None = None,
                  drives: Sequence[str] = DEFAULT_DRIVES, *, surface_average: str = "rms",
                  structure_material: SolidMaterial | None = None,
                  rubber: SolidMaterial | None = None, buoyancy: str = "neutral",
@@ -219,6 +221,11 @@ class GliderSweep:
             raise ValueError(f"medium={medium!r} is not allowed: must be one of {list(MEDIA)}")
         self.medium = medium
         self.sizing = sizing_preset(sizing)  # ValueError naming the preset
+        from geometry.hull_glider import HullGlider
+
+        if glider is not None and not isinstance(glider, (GliderGeometry, HullGlider)):
+            raise ValueError(f"glider of type {type(glider).__name__} is not allowed: must be "
+                             "a geometry.GliderGeometry or a geometry.HullGlider")
         self.glider = GliderGeometry() if glider is None else glider
         self.drives = check_drives(drives)
         if surface_average not in SURFACE_AVERAGES:

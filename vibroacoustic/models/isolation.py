@@ -47,6 +47,7 @@ import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
+from typing import TYPE_CHECKING
 
 from geometry import names
 from geometry.glider import GliderGeometry, part_geometry
@@ -54,6 +55,9 @@ from geometry.glider import GliderGeometry, part_geometry
 from .. import _validate as check
 from ..materials import (ALUMINIUM, DAMPED_ALUMINIUM, DAMPED_RUBBER, WATER, FluidMaterial,
                          SolidMaterial)
+
+if TYPE_CHECKING:
+    from geometry.hull_glider import HullGlider
 
 __all__ = [
     "ISOLATION_CONFIGURATIONS",
@@ -197,9 +201,12 @@ def material_map(
             for v in names.STRUCTURE_VOLUMES}
 
 
-def displaced_volume(glider: GliderGeometry) -> float:
+def displaced_volume(glider: GliderGeometry | HullGlider) -> float:
     """Volume the wet surface encloses, m^3: the hull cylinder with its flat caps,
-    ``pi R^2 (x_1 - x_0)``, plus the wings outside it (their CAD volume)."""
+    ``pi R^2 (x_1 - x_0)``, plus the wings outside it (their CAD volume); for a
+    :class:`~geometry.hull_glider.HullGlider` its faceted hull's and wings'."""
+    if not isinstance(glider, GliderGeometry):
+        return glider.displaced_volume()
     x0, x1 = glider.hull_extent
     wing = part_geometry(glider)[names.WING].volume
     return math.pi * glider.hull_radius ** 2 * (x1 - x0) + wing
@@ -230,7 +237,7 @@ def neutral_module_density(glider: GliderGeometry | None = None, *,
 
 
 def part_properties(
-    glider: GliderGeometry,
+    glider: GliderGeometry | HullGlider,
     configuration: str = "two_stage",
     *,
     materials: Mapping[str, SolidMaterial] | None = None,

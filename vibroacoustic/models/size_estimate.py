@@ -35,6 +35,7 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from geometry import names
 from geometry.fluid import FluidDomain
@@ -43,6 +44,9 @@ from geometry.sizing import MeshSizing
 
 from ..solve.iterative import HELMHOLTZ_P2_NNZ_PER_ROW, estimate_factorization_bytes
 from ..solve.memory import available_memory_bytes, out_of_core_folder, out_of_core_free_bytes
+
+if TYPE_CHECKING:
+    from geometry.hull_glider import HullGlider
 
 __all__ = [
     "P2_NODES_PER_TETRAHEDRON",
@@ -89,7 +93,7 @@ class FluidSizeEstimate:
     factorization_bytes: int
 
 
-def _volumes(glider: GliderGeometry, fluid: FluidDomain) -> tuple[float, float]:
+def _volumes(glider: GliderGeometry | HullGlider, fluid: FluidDomain) -> tuple[float, float]:
     lower, upper = glider.bounding_box
     structure_box = math.prod(b - a for a, b in zip(lower, upper))
     t = fluid.pml_thickness
@@ -104,13 +108,13 @@ def _volumes(glider: GliderGeometry, fluid: FluidDomain) -> tuple[float, float]:
     return max(inner - structure_box, 0.0), outer - inner
 
 
-def fluid_size_estimate(glider: GliderGeometry, fluid: FluidDomain,
+def fluid_size_estimate(glider: GliderGeometry | HullGlider, fluid: FluidDomain,
                         sizing: MeshSizing) -> FluidSizeEstimate:
     """Lower bounds on the elements, unknowns and factorisation memory of the fluid and PML
     that :func:`geometry.glider_mesh.build_glider_mesh` would make (module docstring)."""
     from geometry.glider_mesh import glider_element_sizes
 
-    sizes = glider_element_sizes(glider, sizing, fluid=fluid)
+    sizes = glider_element_sizes(glider.section, sizing, fluid=fluid)
     fluid_volume, pml_volume = _volumes(glider, fluid)
     h_fluid, h_pml = sizes[names.FLUID], sizes[names.PML]
     tetrahedra = int(TETRAHEDRA_PER_CUBE * (fluid_volume / h_fluid ** 3
@@ -121,7 +125,7 @@ def fluid_size_estimate(glider: GliderGeometry, fluid: FluidDomain,
                              memory)
 
 
-def check_fluid_size(glider: GliderGeometry, fluid: FluidDomain, sizing: MeshSizing, *,
+def check_fluid_size(glider: GliderGeometry | HullGlider, fluid: FluidDomain, sizing: MeshSizing, *,
                      memory_bytes: int | None = None, disk_bytes: int | None = None
                      ) -> FluidSizeEstimate:
     """Refuse, before meshing, a fluid model that cannot be factorised on this machine.
