@@ -5,7 +5,9 @@ their own), and the exact power and surface motion of the breathing spherical sh
 
 from __future__ import annotations
 
+import gmsh
 import numpy as np
+import trimesh
 
 from exact.spheres import elastic_shell_response, pulsating_sphere_impedance
 from vibroacoustic.materials import ALUMINIUM, WATER
@@ -50,3 +52,45 @@ def breathing_shell(frequency_hz: float) -> tuple[float, float]:
                                     sound_speed=WATER.sound_speed)
     power = 0.5 * z0.real * abs(omega * u_a) ** 2 * 4 * np.pi * A ** 2
     return float(power), float(omega ** 2 * abs(u_a))
+
+
+#: The capsule of the CAD tests (a STEP file in millimetres): radius and cylinder length.
+R_MM, L_MM = 95.0, 900.0
+
+
+def write_step(path, build):
+    """Write the OpenCASCADE model that ``build(occ)`` makes to ``path`` (STEP: mm)."""
+    gmsh.initialize()
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.model.add("cad")
+        build(gmsh.model.occ)
+        gmsh.model.occ.synchronize()
+        gmsh.write(str(path))
+    finally:
+        gmsh.finalize()
+    return path
+
+
+def capsule(occ):
+    """A capsule along ``x``: radius :data:`R_MM`, cylinder :data:`L_MM`, mm."""
+    body = occ.addCylinder(0, 0, 0, L_MM, 0, 0, R_MM)
+    occ.fuse([(3, body)], [(3, occ.addSphere(0, 0, 0, R_MM)),
+                           (3, occ.addSphere(L_MM, 0, 0, R_MM))])
+
+
+def revolved_hull(radius: float = 0.1, length: float = 1.4, nose: float = 0.25,
+                  tail: float = 0.35, sections: int = 48) -> trimesh.Trimesh:
+    """A hull of revolution about ``x`` from ``x = 0`` to ``length`` (m): an ellipsoidal
+    nose of length ``nose``, a cylinder of ``radius`` and a tail that closes as
+    ``1 - s^2`` over ``tail`` (``sections`` facets round)."""
+    t = np.linspace(0.0, 0.5 * np.pi, 16)
+    s = np.linspace(0.0, 1.0, 12)
+    x = np.r_[nose * (1 - np.cos(t)), np.linspace(nose, length - tail, 12)[1:-1],
+              length - tail + tail * s]
+    r = np.r_[radius * np.sin(t), np.full(10, radius), radius * (1 - s ** 2)]
+    hull = trimesh.creation.revolve(np.c_[r, x], sections=sections)  # about z
+    hull.apply_transform(trimesh.transformations.rotation_matrix(0.5 * np.pi, [0, 1, 0]))
+    if hull.volume < 0:
+        hull.invert()
+    return hull

@@ -13,43 +13,22 @@ from __future__ import annotations
 
 import math
 
-import gmsh
 import numpy as np
 import pytest
 
 from geometry import FluidDomain, names
 from geometry.hull import HullError
 from geometry.hull_cad import build_cad_hull_mesh
-from hull_cases import hull_in_water
+from hull_cases import L_MM, R_MM, capsule, hull_in_water, write_step
 from vibroacoustic.materials import WATER
 from vibroacoustic.mesh import boundary_areas, load_mesh, subdomain_volumes
 
-R_MM, L_MM = 95.0, 900.0
 VOLUME = math.pi * (R_MM / 1e3) ** 2 * L_MM / 1e3 + 4 / 3 * math.pi * (R_MM / 1e3) ** 3
-
-
-def _write_step(path, build):
-    gmsh.initialize()
-    try:
-        gmsh.option.setNumber("General.Terminal", 0)
-        gmsh.model.add("cad")
-        build(gmsh.model.occ)
-        gmsh.model.occ.synchronize()
-        gmsh.write(str(path))
-    finally:
-        gmsh.finalize()
-    return path
-
-
-def _capsule(occ):
-    body = occ.addCylinder(0, 0, 0, L_MM, 0, 0, R_MM)
-    occ.fuse([(3, body)], [(3, occ.addSphere(0, 0, 0, R_MM)),
-                           (3, occ.addSphere(L_MM, 0, 0, R_MM))])
 
 
 @pytest.fixture(scope="module")
 def capsule_step(tmp_path_factory):
-    return _write_step(tmp_path_factory.mktemp("cad") / "capsule.step", _capsule)
+    return write_step(tmp_path_factory.mktemp("cad") / "capsule.step", capsule)
 
 
 def test_a_step_hull_in_millimetres_is_meshed_in_metres(capsule_step, tmp_path):
@@ -95,11 +74,11 @@ def _tiny(occ):  # a hull drawn in metres in a file that says millimetres
 @pytest.mark.parametrize("build, kwargs, error, match", [
     (_surface_only, {}, HullError, "holds no solid"),
     (_tiny, {}, HullError, "outside the plausible range"),
-    (_capsule, {"mesh_size": -1.0}, ValueError, "mesh_size=-1.0 is not allowed"),
-    (_capsule, {"fluid": FluidDomain(WATER, shape="box")}, ValueError, "fluid.shape='box'"),
+    (capsule, {"mesh_size": -1.0}, ValueError, "mesh_size=-1.0 is not allowed"),
+    (capsule, {"fluid": FluidDomain(WATER, shape="box")}, ValueError, "fluid.shape='box'"),
 ])
 def test_bad_cad_input_is_named(tmp_path, build, kwargs, error, match):
-    step = _write_step(tmp_path / "bad.step", build)
+    step = write_step(tmp_path / "bad.step", build)
     with pytest.raises(error, match=match):
         build_cad_hull_mesh(step, tmp_path / "x.msh", **{"mesh_size": 0.03, **kwargs})
     assert not (tmp_path / "x.msh").exists()
@@ -115,7 +94,7 @@ def test_wrong_files_are_named(tmp_path):
 def test_a_hollow_step_hull_is_meshed_in_vacuo(tmp_path):
     """A pressure hull exported as one solid with an inner void (a spherical shell, radii
     100 and 90 mm): the wall alone is meshed, its volume within 2 % of the exact."""
-    step = _write_step(tmp_path / "hollow.step", _hollow)
+    step = write_step(tmp_path / "hollow.step", _hollow)
     mesh = load_mesh(build_cad_hull_mesh(step, tmp_path / "hollow.msh", mesh_size=0.01))
     exact = 4 / 3 * math.pi * (0.1 ** 3 - 0.09 ** 3)
     assert subdomain_volumes(mesh)[names.HULL] == pytest.approx(exact, rel=0.02)
@@ -227,7 +206,7 @@ def test_a_cad_pressure_hull_in_water_radiates_as_the_exact_shell(tmp_path):
     from hull_cases import A, H, breathing_shell
     from vibroacoustic.case import solve_case
 
-    _write_step(tmp_path / "hollow.step", _hollow)
+    write_step(tmp_path / "hollow.step", _hollow)
     case = tmp_path / "case.toml"
     case.write_text(HOLLOW_CASE)
     result = solve_case(case)

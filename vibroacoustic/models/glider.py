@@ -623,6 +623,26 @@ class GliderSweep:
                              for c, mats in self.materials.items()},
         }
 
+    def parts_report(self) -> dict[str, dict[str, Any]]:
+        """Every structural part's volume and centre of mass from the CAD solids
+        (:func:`geometry.glider.part_geometry`) and from the mesh's tetrahedra (by
+        quadrature), and its mass per configuration (CAD volume times density): what the
+        mesh keeps of each part."""
+        from geometry.glider import part_geometry
+
+        from ..mesh import subdomain_centroids, subdomain_volumes
+
+        cad = part_geometry(self.glider)
+        volumes = subdomain_volumes(self.mesh)
+        centres = subdomain_centroids(self.mesh)
+        return {name: {"cad_volume_m3": part.volume, "mesh_volume_m3": volumes[name],
+                       "mesh_to_cad": volumes[name] / part.volume,
+                       "cad_centre_m": [float(c) for c in part.centre_of_gravity],
+                       "mesh_centre_m": list(centres[name]),
+                       "mass_kg": {c: mats[name].density * part.volume
+                                   for c, mats in self.materials.items()}}
+                for name, part in cad.items()}
+
     def metadata(self) -> dict[str, Any]:
         """Parameters, mesh, DOF counts and assembly times (no solver data)."""
         from ..results import package_versions
@@ -648,6 +668,7 @@ class GliderSweep:
                 "materials": {c: {v: dataclasses.asdict(m) for v, m in mats.items()}
                               for c, mats in self.materials.items()},
                 "buoyancy": self.buoyancy_report(),
+                "parts": self.parts_report(),
                 "fluid_domain": (None if self.fluid_domain is None
                                  else dataclasses.asdict(self.fluid_domain)),
                 "pml": self._pml_report(),
