@@ -24,7 +24,7 @@ import logging
 import math
 import os
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -59,6 +59,7 @@ __all__ = [
     "mesh_glider",
     "count_vertices",
     "adjacent_volume_groups",
+    "classify_surfaces",
     "INTERFACES",
     "fold_limit",
     "battery_sleeve_size",
@@ -269,43 +270,34 @@ def adjacent_volume_groups(vols: Mapping[str, list[int]]) -> dict[int, set[str]]
     return adjacent
 
 
-def _classify_surfaces(
-    glider: GliderGeometry, vols: Mapping[str, list[int]], with_fluid: bool
+def classify_surfaces(
+    glider: GliderGeometry, vols: Mapping[str, list[int]], with_fluid: bool,
+    wet_sides: Callable[[set[str]], bool] | None = None, whole_wing_front: bool = False,
 ) -> dict[str, list[int]]:
+    """The surface groups of :mod:`geometry.names` in the fragmented, synced model.
+
+    Interfaces are told by the volume groups on their two sides (:data:`INTERFACES`), the
+    drive and the wing front by their place in the section ``glider`` (with
+    ``whole_wing_front``, the wing front is the wing's whole wet surface). The wet surface
+    is the built-in hull's outer shape (checked against the fluid's side when there is
+    one), or, with ``wet_sides``, every surface whose adjacent groups it accepts.
+    """
     adjacent = adjacent_volume_groups(vols)
     out: dict[str, list[int]] = {k: [s for s, a in adjacent.items() if a == v]
                                  for k, v in INTERFACES.items()}
     g = glider
     tol = 1e-6 + 1e-5 * g.hull_radius  # OCC pads bounding boxes by ~1e-7 m
-    x0, x1 = g.hull_extent
     w0 = g.wing_centre - 0.5 * g.wing_chord
-    structure = set(names.STRUCTURE_VOLUMES)
     wet, drive, front, pml_outer = [], [], [], []
     for s, a in adjacent.items():
-        bx0, by0, bz0, bx1, by1, bz1 = bounding_box(2, s)
-        flat_x = bx1 - bx0 < tol
-        reach = max(abs(by0), abs(by1), abs(bz0), abs(bz1))
-        # the outer shape of the structure: wing faces, hull faces at radius R, outer caps
-        outer = a & {names.WING} or (
-            names.FRAME in a
-            and (
-                (flat_x and (abs(bx0 - x0) < tol or abs(bx0 - x1) < tol))
-                or (not flat_x and abs(reach - g.hull_radius) < tol)
-            )
-        )
-        structural_sides = a & structure
-        if with_fluid:
-            is_wet = bool(structural_sides) and names.FLUID in a
-            if is_wet != bool(outer and len(structural_sides) == 1):
-                raise GmshError(f"surface {s} (adjacent to {sorted(a)}) breaks the wet-surface "
-                                f"classification: is the fluid conformal with the hull?")
-        else:
-            is_wet = bool(outer) and len(a) == 1
+        box = bounding_box(2, s)
+        flat_x = box[3] - box[0] < tol
+        is_wet = _on_hull(g, s, a, box, with_fluid) if wet_sides is None else wet_sides(a)
         if is_wet:
             wet.append(s)
-            if a & {names.WING} and flat_x and abs(bx0 - w0) < tol:
+            if a & {names.WING} and (whole_wing_front or (flat_x and abs(box[0] - w0) < tol)):
                 front.append(s)
-        if a == {names.POWER_MODULE} and flat_x and abs(bx0) < tol:
+        if a == {names.POWER_MODULE} and flat_x and abs(box[0]) < tol:
             drive.append(s)
         if a == {names.PML}:
             pml_outer.append(s)
@@ -320,6 +312,33 @@ def _classify_surfaces(
     if empty:
         raise GmshError(f"surface groups {empty} came out empty")
     return out
+
+
+def _on_hull(g: GliderGeometry, s: int, a: set[str], box: tuple[float, ...],
+             with_fluid: bool) -> bool:
+    """Whether surface ``s`` (between groups ``a``, bounding ``box``) is wet: on the
+    outer shape of the built-in glider (wing faces, hull faces at radius ``R``, the outer
+    caps), and with a fluid also between the structure and the fluid."""
+    tol = 1e-6 + 1e-5 * g.hull_radius
+    x0, x1 = g.hull_extent
+    bx0, by0, bz0, bx1, by1, bz1 = box
+    flat_x = bx1 - bx0 < tol
+    reach = max(abs(by0), abs(by1), abs(bz0), abs(bz1))
+    outer = a & {names.WING} or (
+        names.FRAME in a
+        and (
+            (flat_x and (abs(bx0 - x0) < tol or abs(bx0 - x1) < tol))
+            or (not flat_x and abs(reach - g.hull_radius) < tol)
+        )
+    )
+    structural_sides = a & set(names.STRUCTURE_VOLUMES)
+    if not with_fluid:
+        return bool(outer) and len(a) == 1
+    is_wet = bool(structural_sides) and names.FLUID in a
+    if is_wet != bool(outer and len(structural_sides) == 1):
+        raise GmshError(f"surface {s} (adjacent to {sorted(a)}) breaks the wet-surface "
+                        f"classification: is the fluid conformal with the hull?")
+    return is_wet
 
 
 def _check_volume_tagging() -> None:
@@ -453,7 +472,7 @@ def build_glider_mesh(
             vols[names.PML] = pml_tags
         vols = _fragment(vols)
         occ.synchronize()
-        surfaces = _classify_surfaces(glider, vols, fluid is not None)
+        surfaces = classify_surfaces(glider, vols, fluid is not None)
         elements, nodes, out, straightened = mesh_glider(path, glider, sizing, sizes, vols,
                                                          surfaces)
     seconds = time.perf_counter() - start

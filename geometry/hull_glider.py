@@ -38,7 +38,6 @@ import math
 import os
 import tempfile
 import time
-from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -106,6 +105,12 @@ class HullGlider:
         bounding box).
     facet_size : float, optional
         Edge of the hull's remeshed facets, m (default :data:`DEFAULT_FACET_SIZE`).
+    wings : str or path-like, optional
+        Your own wings and fins instead of the section's plates: one file (a format and
+        unit as ``hull``'s, the hull's coordinates) with one or more closed bodies, each
+        reaching into the hull. Their parts inside the hull join the frame (a root cut by
+        the bore or a hollow end is trimmed there); the response surface ``wing_front``
+        is then their whole wet surface, and their thinnest extent sizes their elements.
 
     Attributes
     ----------
@@ -114,7 +119,7 @@ class HullGlider:
     shift : tuple of float
         Added to the hull's coordinates to place it in the section's frame, m.
     sha256 : str
-        Digest of the hull file (meshes are cached by it).
+        Digest of the hull file and of the wings file if any (meshes are cached by it).
     hull_volume : float
         Volume the hull's faceted outer surface encloses, m^3.
     inscribed_at : float
@@ -134,6 +139,7 @@ class HullGlider:
     front: float | None = None
     axis: tuple[float, float] | None = None
     facet_size: float = DEFAULT_FACET_SIZE
+    wings: str | None = None
     section: GliderGeometry = field(init=False)
     shift: tuple[float, float, float] = field(init=False)
     sha256: str = field(init=False)
@@ -150,10 +156,17 @@ class HullGlider:
             raise ValueError(f"internals of type {type(self.internals).__name__} is not "
                              "allowed: must be a geometry.GliderGeometry")
         object.__setattr__(self, "facet_size", check.positive("facet_size", self.facet_size))
-        if not path.is_file():
-            raise FileNotFoundError(2, "No such file", str(path))
-        object.__setattr__(self, "sha256", hashlib.sha256(path.read_bytes()).hexdigest())
-        surface = _read_surface(path, self.units, self.facet_size)
+        files = [path] if self.wings is None else [path, Path(self.wings)]
+        for file in files:
+            if not file.is_file():
+                raise FileNotFoundError(2, "No such file", str(file))
+        digest = hashlib.sha256()
+        for file in files:
+            digest.update(file.read_bytes())
+        object.__setattr__(self, "sha256", digest.hexdigest())
+        if self.wings is not None:
+            object.__setattr__(self, "wings", str(self.wings))
+        surface = _read_bodies(path, self.units, self.facet_size, "hull")[0]
         lower, upper = surface.bounds
         g = self.internals
         x0, x1 = g.hull_extent
@@ -174,15 +187,21 @@ class HullGlider:
         lower, upper = surface.bounds
         if lower[0] > x0 or upper[0] < x1:
             raise HullError(
-                f"{path}: the hull reaches x = {lower[0] - shift[0]:.4g}..{upper[0] - shift[0]:.4g}"
-                f" m (length {upper[0] - lower[0]:.4g} m) and the section with its end caps "
+                f"{path}: the hull reaches x = "
+                f"{lower[0] - shift[0]:.4g}..{upper[0] - shift[0]:.4g} m (length {upper[0] - lower[0]:.4g} m) and the section with its end caps "
                 f"needs x = {x0 - shift[0]:.4g}..{x1 - shift[0]:.4g} m (length {x1 - x0:.4g} "
                 "m: power_module_length, battery_length, axial_gap, end_clearance and "
                 "end_cap_thickness); move front or shorten the section")
         radius, at = _inscribed_radius(surface, x0, x1, self.facet_size)
         object.__setattr__(self, "inscribed_at", at)
+        wings = [] if self.wings is None else _placed_wings(
+            Path(self.wings), self.units, self.facet_size, shift, surface)
+        changes: dict[str, float] = {"hull_radius": radius}
+        if wings:  # the thinnest extent of any wing or fin: what sizes their elements
+            changes["wing_thickness"] = min(float(np.ptp(w.vertices, axis=0).min())
+                                            for w in wings)
         try:
-            section = dataclasses.replace(g, hull_radius=radius)
+            section = dataclasses.replace(g, **changes)
         except ValueError as err:
             raise HullError(
                 f"{path}: the internals do not fit in this hull: its inscribed radius about "
@@ -193,12 +212,24 @@ class HullGlider:
         cavities = _end_cavities(surface, section, str(path))
         object.__setattr__(self, "_surface", surface)
         object.__setattr__(self, "_cavities", cavities)
+        object.__setattr__(self, "_wings", wings)
 
     # ---- what the glider model reads ------------------------------------------------
     @property
     def surface(self) -> trimesh.Trimesh:
         """The hull's faceted outer surface in the section's frame, m."""
         return self._surface  # type: ignore[attr-defined]
+
+    @property
+    def cavities(self) -> list[trimesh.Trimesh]:
+        """The hollow nose and tail: open surfaces (the offset wall) whose boundary lies
+        on the end caps' outer planes, section frame, m."""
+        return self._cavities  # type: ignore[attr-defined]
+
+    @property
+    def wing_bodies(self) -> list[trimesh.Trimesh]:
+        """Your own wings and fins (empty: the section's plates), section frame, m."""
+        return self._wings  # type: ignore[attr-defined]
 
     @property
     def wing_tip(self) -> float:
@@ -210,6 +241,11 @@ class HullGlider:
     def bounding_box(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
         """Axis-aligned bounding box of the structure (hull and wings), m."""
         lower, upper = self.surface.bounds
+        if self.wing_bodies:
+            boxes = np.array([self.surface.bounds, *(w.bounds for w in self.wing_bodies)])
+            lower, upper = boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)
+            return (tuple(float(v) for v in lower),  # type: ignore[return-value]
+                    tuple(float(v) for v in upper))
         y = self.wing_tip
         return ((float(lower[0]), -y, float(lower[2])), (float(upper[0]), y, float(upper[2])))
 
@@ -236,46 +272,80 @@ def _part_geometry(glider: HullGlider) -> dict[str, PartGeometry]:
 
 
 # ---- the hull surface ------------------------------------------------------------------
-def _read_surface(path: Path, units: str, size: float) -> trimesh.Trimesh:
-    """The hull's outer surface in metres, remeshed with facets of about ``size``."""
+def _read_bodies(path: Path, units: str, size: float, what: str) -> list[trimesh.Trimesh]:
+    """The closed outer surfaces of the bodies in ``path``, in metres, remeshed with
+    facets of about ``size``: the hull's (``what="hull"``, one body; a hollow one's outer
+    surface) or the wings' and fins' (``what="wings"``, one or more)."""
     suffix = path.suffix.lower()
     if suffix in CAD_SUFFIXES:
         scale = 1e-3 if suffix in MILLIMETRE_SUFFIXES else 1.0
         with gmsh_session("hull-surface"):
             solids = import_solids(str(path), scale)
-            if len(solids) != 1:
+            if what == "hull" and len(solids) != 1:
                 raise HullError(f"{path}: holds {len(solids)} solids; give the hull alone "
-                                "(the wings are the section's)")
+                                "(wings and fins go in wings=)")
             gmsh.option.setNumber("Mesh.MeshSizeMax", size / scale)
             gmsh.option.setNumber("Mesh.MeshSizeMin", 0.1 * size / scale)
             gmsh.model.mesh.generate(2)
-            surface = _meshed_triangles(scale)
+            bodies = [_meshed_triangles(scale, [abs(t) for _, t in gmsh.model.getBoundary(
+                [(3, v)], oriented=False)]) for v in solids]
     else:
-        outer, _ = outer_and_cavities(load_hull(path, units=units), str(path))
-        try:
-            with tempfile.TemporaryDirectory() as tmp, gmsh_session("hull-surface"):
-                add_hull_shells(outer, [], Path(tmp), True, 40.0)
-                gmsh.option.setNumber("Mesh.MeshSizeMax", size)
-                gmsh.option.setNumber("Mesh.MeshSizeMin", 0.1 * size)
-                gmsh.model.mesh.generate(2)
-                surface = _meshed_triangles(1.0)
-        except GmshError as err:
-            logger.warning("%s: remeshing the surface failed (%s); its own triangles are "
-                           "the hull's facets", path, err)
-            surface = outer
-    shells = surface.split(only_watertight=False)
-    surface = max(shells, key=lambda m: float(np.ptp(m.vertices, axis=0).prod()))
-    surface.fix_normals()
-    check_hull(surface, source=str(path))
-    return surface
+        if what == "hull":
+            shells = [outer_and_cavities(load_hull(path, units=units), str(path))[0]]
+        else:
+            shells = _surface_bodies(path, units)
+        bodies = [_remeshed(shell, size, path) for shell in shells]
+    out = []
+    for body in bodies:
+        parts = body.split(only_watertight=False)
+        body = max(parts, key=lambda m: float(np.ptp(m.vertices, axis=0).prod()))
+        body.fix_normals()
+        check_hull(body, source=str(path))
+        out.append(body)
+    return out
 
 
-def _meshed_triangles(scale: float) -> trimesh.Trimesh:
-    """The current model's triangles as one surface, coordinates times ``scale``."""
+def _surface_bodies(path: Path, units: str) -> list[trimesh.Trimesh]:
+    """The closed bodies of a surface file (wings and fins: several allowed), metres."""
+    try:
+        mesh = trimesh.load(path, force="mesh", process=True)
+    except Exception as exc:  # trimesh raises many kinds
+        raise HullError(f"{path}: cannot be read as a triangle surface: {exc}") from exc
+    if not isinstance(mesh, trimesh.Trimesh):
+        raise HullError(f"{path}: did not load as a triangle mesh")
+    mesh.apply_scale(UNITS[units])
+    bodies = list(mesh.split(only_watertight=False))
+    for body in bodies:
+        check_hull(body, source=str(path))
+    return bodies
+
+
+def _remeshed(shell: trimesh.Trimesh, size: float, path: Path) -> trimesh.Trimesh:
+    """``shell`` remeshed by gmsh with facets of about ``size`` (its own triangles if
+    gmsh fails on it, with a warning)."""
+    try:
+        with tempfile.TemporaryDirectory() as tmp, gmsh_session("hull-surface"):
+            add_hull_shells(shell, [], Path(tmp), True, 40.0)
+            gmsh.option.setNumber("Mesh.MeshSizeMax", size)
+            gmsh.option.setNumber("Mesh.MeshSizeMin", 0.1 * size)
+            gmsh.model.mesh.generate(2)
+            return _meshed_triangles(1.0)
+    except GmshError as err:
+        logger.warning("%s: remeshing the surface failed (%s); its own triangles are the "
+                       "facets", path, err)
+        return shell
+
+
+def _meshed_triangles(scale: float, surfaces: list[int] | None = None) -> trimesh.Trimesh:
+    """The triangles of the current model's ``surfaces`` (default all) as one surface,
+    coordinates times ``scale``."""
     tags, coords, _ = gmsh.model.mesh.getNodes()
     index = np.full(int(tags.max()) + 1, -1)
     index[tags] = np.arange(tags.size)
-    _, nodes = gmsh.model.mesh.getElementsByType(2)
+    if surfaces is None:
+        nodes = gmsh.model.mesh.getElementsByType(2)[1]
+    else:
+        nodes = np.concatenate([gmsh.model.mesh.getElementsByType(2, s)[1] for s in surfaces])
     if not len(nodes):
         raise GmshError("gmsh produced no triangles on the hull's surface")
     faces = index[np.asarray(nodes, dtype=np.int64).reshape(-1, 3)]
@@ -306,6 +376,22 @@ def _inscribed_radius(surface: trimesh.Trimesh, x0: float, x1: float, size: floa
         raise HullError(f"the axis (y = z = 0 in the section's frame) is outside the hull at "
                         f"x = {at:.4g} m: give axis=(y, z)")
     return best, at
+
+
+def _placed_wings(path: Path, units: str, size: float, shift: tuple[float, float, float],
+                  hull: trimesh.Trimesh) -> list[trimesh.Trimesh]:
+    """The wing and fin bodies of ``path`` in the section's frame; each must reach into
+    the hull (a body beside it would float free)."""
+    bodies = _read_bodies(path, units, size, "wings")
+    for i, body in enumerate(bodies):
+        body.apply_translation(shift)
+        if not hull.contains(body.vertices).any():
+            lower, upper = body.bounds - np.asarray(shift)
+            raise HullError(f"{path}: body {i} (x = {lower[0]:.4g}..{upper[0]:.4g} m, y = "
+                            f"{lower[1]:.4g}..{upper[1]:.4g} m, z = {lower[2]:.4g}.."
+                            f"{upper[2]:.4g} m) does not reach into the hull: a wing or fin "
+                            "must be joined to it")
+    return bodies
 
 
 def _end_cavities(surface: trimesh.Trimesh, section: GliderGeometry, source: str
@@ -401,16 +487,19 @@ def add_hull_glider_volumes(glider: HullGlider, fluid: FluidDomain | None = None
     tools: list[tuple[str, int]] = []
     tools += [(name, t) for name, tags in add_internal_volumes(g).items() for t in tags]
     tools.append(("hull", _add_polyhedron(glider.surface)))
-    tools += [("cavity", _add_polyhedron(c)) for c in glider._cavities]  # type: ignore[attr-defined]
+    tools += [("cavity", _add_polyhedron(c)) for c in glider.cavities]
     xi0, xi1 = g.hull_inner_extent
     tools.append(("bore", occ.addCylinder(xi0, 0, 0, xi1 - xi0, 0, 0, g.hull_inner_radius)))
-    y_root = g.hull_inner_radius + 0.5 * g.hull_thickness  # inside the wall
-    y_tip = glider.wing_tip
-    w0 = g.wing_centre - 0.5 * g.wing_chord
-    for sign in (1.0, -1.0):
-        y = y_root if sign > 0 else -y_tip
-        tools.append(("plate", occ.addBox(w0, y, -0.5 * g.wing_thickness, g.wing_chord,
-                                          y_tip - y_root, g.wing_thickness)))
+    if glider.wing_bodies:
+        tools += [("plate", _add_polyhedron(w)) for w in glider.wing_bodies]
+    else:
+        y_root = g.hull_inner_radius + 0.5 * g.hull_thickness  # inside the wall
+        y_tip = glider.wing_tip
+        w0 = g.wing_centre - 0.5 * g.wing_chord
+        for sign in (1.0, -1.0):
+            y = y_root if sign > 0 else -y_tip
+            tools.append(("plate", occ.addBox(w0, y, -0.5 * g.wing_thickness, g.wing_chord,
+                                              y_tip - y_root, g.wing_thickness)))
     lower, upper = glider.bounding_box
     if fluid is not None:
         centre, radius = fluid.sphere(lower, upper)
@@ -448,6 +537,9 @@ def _region(parents: set[str]) -> str | None:
     if len(internal) > 1:
         raise GmshError(f"parts overlap: {sorted(internal)}")
     if internal:
+        if "plate" in parents:
+            raise HullError(f"a wing or fin reaches into {internal.pop()!r}: end its root in "
+                            "the hull's wall")
         if "bore" not in parents:
             raise HullError(f"{internal.pop()!r} leaves the hull's bore")
         return internal.pop()
@@ -467,39 +559,11 @@ def _region(parents: set[str]) -> str | None:
 
 
 # ---- the mesh --------------------------------------------------------------------------
-def _surface_groups(glider: HullGlider, vols: Mapping[str, list[int]]) -> dict[str, list[int]]:
-    """The surface groups of :mod:`geometry.names`: interfaces by the volumes on their
-    sides, the wet surface between the structure and the fluid (or the box outside)."""
-    from ._gmsh import bounding_box
-    from .glider_mesh import INTERFACES, adjacent_volume_groups
-
-    adjacent = adjacent_volume_groups(vols)
-    out = {k: [s for s, a in adjacent.items() if a == v] for k, v in INTERFACES.items()}
-    g = glider.section
-    tol = 1e-6 + 1e-5 * g.hull_radius
-    w0 = g.wing_centre - 0.5 * g.wing_chord
-    structure = set(names.STRUCTURE_VOLUMES)
-    wet, front, drive, pml_outer = [], [], [], []
-    for s, a in adjacent.items():
-        bx0, _, _, bx1, _, _ = bounding_box(2, s)
-        flat_x = bx1 - bx0 < tol
-        if len(a & structure) == 1 and a & {names.FLUID, "outside"}:
-            wet.append(s)
-            if a & {names.WING} and flat_x and abs(bx0 - w0) < tol:
-                front.append(s)
-        if a == {names.POWER_MODULE} and flat_x and abs(bx0) < tol:
-            drive.append(s)
-        if a == {names.PML}:
-            pml_outer.append(s)
-    out.update({names.WET_SURFACE: wet, names.WING_FRONT: front, names.DRIVE: drive,
-                names.PML_OUTER: pml_outer})
-    if names.FLUID not in vols:
-        for k in names.FLUID_SURFACES:
-            out.pop(k)
-    empty = [k for k, v in out.items() if not v]
-    if empty:
-        raise GmshError(f"surface groups {empty} came out empty")
-    return out
+def _wet_sides(sides: set[str]) -> bool:
+    """A hull glider's wet surface: between one structural part and the fluid (or, in
+    vacuo, the box outside)."""
+    return len(sides & set(names.STRUCTURE_VOLUMES)) == 1 and bool(
+        sides & {names.FLUID, "outside"})
 
 
 def _enclosed_volume(surfaces: list[int]) -> float:
@@ -550,7 +614,13 @@ def build_hull_glider_mesh(
         With ``extra["solid_volumes_m3"]`` and ``extra["mesh_volumes_m3"]``: each part's
         faceted solid's volume and its tetrahedra's.
     """
-    from .glider_mesh import MeshReport, count_vertices, glider_element_sizes, mesh_glider
+    from .glider_mesh import (
+        MeshReport,
+        classify_surfaces,
+        count_vertices,
+        glider_element_sizes,
+        mesh_glider,
+    )
     from .hull_fluid import check_fluid_domain, check_volume
 
     if not isinstance(glider, HullGlider):
@@ -565,7 +635,8 @@ def build_hull_glider_mesh(
         vols = add_hull_glider_volumes(glider, fluid, outside=fluid is None)
         solids = {name: solid_properties(tags).volume for name, tags in vols.items()
                   if name in names.STRUCTURE_VOLUMES}
-        surfaces = _surface_groups(glider, vols)
+        surfaces = classify_surfaces(glider.section, vols, fluid is not None, _wet_sides,
+                                     whole_wing_front=bool(glider.wing_bodies))
         outside = vols.pop("outside", [])
         if outside:
             gmsh.model.occ.remove([(3, t) for t in outside], recursive=True)

@@ -86,7 +86,7 @@ def test_the_solids_are_the_hull_less_bore_and_hollow_ends(glider):
         assert parts[name].volume == pytest.approx(built_in[name].volume, rel=1e-9)
     x0, x1 = g.hull_extent
     xi0, xi1 = g.hull_inner_extent
-    nose, tail = glider._cavities
+    nose, tail = glider.cavities
     cavities = _cap_volume(nose, x0) + _cap_volume(tail, x1)
     bore = math.pi * g.hull_inner_radius ** 2 * (xi1 - xi0)
     assert parts[names.FRAME].volume == pytest.approx(
@@ -185,3 +185,115 @@ def test_the_free_hull_glider_moves_as_a_rigid_body_at_low_frequency(glider, tmp
                                    atol=2e-3)
     assert parts[names.WING]["mesh_to_cad"] == pytest.approx(1.0, abs=1e-9)  # flat plates
     assert dataclasses.asdict(glider)["sha256"] == glider.sha256
+
+
+def test_the_command_refuses_air_for_a_hull_before_writing(hull_file, tmp_path, capsys):
+    """``study air_vs_water --hull``: exit status 2 and the reason, nothing written."""
+    from vibroacoustic.cli import main
+
+    out = tmp_path / "out"
+    assert main(["-q", "study", "air_vs_water", "--hull", str(hull_file), "--out",
+                 str(out)]) == 2
+    assert "media ['air'] are not allowed with a hull glider" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_a_case_file_meshes_and_solves_a_hull_glider(hull_file, tmp_path):
+    """``[mesh.build] section = true``: the case meshes the hull glider itself and solves
+    it as a case; the free, unisolated section under 1 N along x at 5 Hz accelerates as a
+    rigid body, ``F / M`` with ``M`` the mass its metadata reports (as above, 1e-3)."""
+    from vibroacoustic.case import load_case, solve_case
+
+    parts = "".join(f'[materials.{name}]\npreset = "aluminium"\n'
+                    for name in names.STRUCTURE_VOLUMES)
+    case = tmp_path / "hull_glider.toml"
+    case.write_text(f"""
+[mesh]
+file = "hull_glider.msh"
+[mesh.build]
+hull = "{hull_file}"
+mesh_size = {FACET}
+section = true
+sizing = "coarse"
+[frequencies]
+values_hz = [5.0]
+[medium]
+kind = "vacuum"
+{parts}
+[loads.drive]
+force_n = [1.0, 0.0, 0.0]
+[outputs]
+responses = ["wing_front"]
+""")
+    result = solve_case(load_case(case), tmp_path / "out")
+    mass = result.metadata["structure"]["mass_kg"]
+    assert float(result["wing_front_accel_ms2"][0]) == pytest.approx(1.0 / mass, rel=1e-3)
+    assert {"power_module", "ring2", "frame", "wing"} <= set(result.metadata["structure"]
+                                                             ["parts"])
+
+
+def test_a_case_section_refuses_the_hull_options(hull_file, tmp_path):
+    from vibroacoustic.case import CaseError, load_case
+
+    case = tmp_path / "bad.toml"
+    case.write_text(f"""
+[mesh]
+file = "x.msh"
+[mesh.build]
+hull = "{hull_file}"
+mesh_size = 0.03
+section = true
+element_order = 2
+[frequencies]
+values_hz = [5.0]
+[medium]
+kind = "vacuum"
+[materials.frame]
+preset = "aluminium"
+""")
+    with pytest.raises(CaseError, match="mesh.build.element_order is not allowed with "
+                                        "section = true"):
+        load_case(case)
+
+
+def _wings_and_fin(root: float) -> trimesh.Trimesh:
+    """Two wings (chord 0.2 m, 12 mm thick, from ``|y| = root`` to 0.45 m) at x = 0.8 m and
+    a vertical fin on the tail (x = 1.15..1.3 m, z from 0.03 to 0.2 m), hull coordinates."""
+    bodies = [trimesh.creation.box(extents=[0.2, 0.45 - root, 0.012]).apply_translation(
+        [0.8, sign * 0.5 * (0.45 + root), 0.0]) for sign in (1, -1)]
+    bodies.append(trimesh.creation.box(extents=[0.15, 0.006, 0.17]).apply_translation(
+        [1.225, 0.0, 0.115]))
+    return trimesh.util.concatenate(bodies)
+
+
+def test_your_own_wings_and_fin_replace_the_plates(hull_file, tmp_path):
+    """Wing and fin bodies from a file: the wing group is their part outside the hull
+    (less than the boxes' volume, more than their part outside the hull's 0.1 m radius),
+    they are sized by their thinnest extent and the response is their whole wet surface."""
+    wings = tmp_path / "wings.stl"
+    _wings_and_fin(root=0.094).export(wings)
+    glider = HullGlider(str(hull_file), facet_size=FACET, wings=str(wings))
+    assert glider.section.wing_thickness == pytest.approx(0.006, abs=1e-9)
+    volume = part_geometry(glider)[names.WING].volume
+    boxes = 2 * 0.2 * 0.356 * 0.012 + 0.15 * 0.006 * 0.17
+    outside_radius = 2 * 0.2 * 0.35 * 0.012 + 0.15 * 0.006 * (0.2 - 0.0918)
+    assert outside_radius < volume < boxes
+    mesh = load_mesh(build_hull_glider_mesh(tmp_path / "wings.msh", glider).path)
+    from vibroacoustic.mesh import boundary_areas
+
+    areas = boundary_areas(mesh)
+    assert areas[names.WING_FRONT] == pytest.approx(
+        areas[names.WET_SURFACE] - glider.surface.area + areas[names.FRAME_WING], rel=0.02)
+
+
+@pytest.mark.parametrize("wings, match", [
+    (trimesh.creation.box(extents=[0.2, 0.2, 0.01]).apply_translation([0.8, 0.5, 0.0]),
+     "body 0 .* does not reach into the hull"),
+    (_wings_and_fin(root=0.03), "a wing or fin reaches into 'battery'"),
+])
+def test_bad_wings_are_named(hull_file, tmp_path, wings, match):
+    path = tmp_path / "wings.stl"
+    wings.export(path)
+    with pytest.raises(HullError, match=match):
+        glider = HullGlider(str(hull_file), facet_size=FACET, wings=str(path))
+        part_geometry(glider)

@@ -7,6 +7,10 @@ through :func:`geometry.build_cad_hull_mesh`), and the element size; the mesh
 fluid sphere and PML around the hull in a fluid (:func:`geometry.build_hull_fluid_mesh`).
 Its groups are ``hull``, ``wet_surface`` and, in a fluid, ``fluid``, ``pml``,
 ``fluid_pml_interface`` and ``pml_outer`` (a hollow surface hull also ``hull_cavity``).
+With ``section = true`` the glider's section is placed in the hull
+(:class:`geometry.hull_glider.HullGlider`, ``mesh_size`` its facet size) and the mesh is the
+glider's (:func:`geometry.hull_glider.build_hull_glider_mesh`, ``sizing`` its preset): the
+groups of :mod:`geometry.names`, ``power_module`` to ``wing``, ``drive`` and ``wing_front``.
 
 The mesh is rebuilt only when its inputs change: ``<mesh.file>.build.json`` records a
 fingerprint of the hull file's bytes and of every build option, and the sphere's centre
@@ -63,7 +67,12 @@ def _build(case: Case, spec: MeshBuildSpec) -> dict[str, Any]:
     if domain is not None:
         options.update(fluid=domain, sizing=spec.sizing)
     try:
-        if spec.hull.suffix.lower() not in SURFACE_SUFFIXES:
+        if spec.section:
+            from geometry.hull_glider import HullGlider, build_hull_glider_mesh
+
+            glider = HullGlider(str(spec.hull), units=spec.units, facet_size=spec.mesh_size)
+            build_hull_glider_mesh(case.mesh_file, glider, fluid=domain, sizing=spec.sizing)
+        elif spec.hull.suffix.lower() not in SURFACE_SUFFIXES:
             build_cad_hull_mesh(spec.hull, case.mesh_file, **options)
         else:
             surface = load_hull(spec.hull, units=spec.units)

@@ -349,7 +349,8 @@ def _mesh_build(table: Mapping[str, Any], base_dir: str | Path,
 
     path = "mesh.build"
     read.check_keys(table, path, ["hull", "mesh_size", "units", "clearance", "pml_thickness",
-                                  "radius", "sizing", "element_order", "remesh_surface"])
+                                  "radius", "sizing", "element_order", "remesh_surface",
+                                  "section"])
     hull = Path(base_dir) / read.string(table, "hull", path)
     suffix = hull.suffix.lower()
     if suffix not in SURFACE_SUFFIXES + CAD_SUFFIXES:
@@ -358,8 +359,16 @@ def _mesh_build(table: Mapping[str, Any], base_dir: str | Path,
     if "units" in table and suffix in CAD_SUFFIXES:
         raise CaseError(f"mesh.build.units is not allowed with a {suffix} file: CAD files "
                         "declare their unit (BREP files are read in metres)")
+    section = table.get("section", False)
+    if not isinstance(section, bool):
+        raise CaseError(f"mesh.build.section={section!r} is not allowed: must be true or false")
+    if section:  # the glider's mesh: its sizing preset sizes every part
+        for key in ("element_order", "remesh_surface"):
+            if key in table:
+                raise CaseError(f"mesh.build.{key} is not allowed with section = true: the "
+                                "glider's parts are sized by mesh.build.sizing")
     if medium.fluid is None:
-        for key in ("clearance", "pml_thickness", "radius", "sizing"):
+        for key in ("clearance", "pml_thickness", "radius") + (() if section else ("sizing",)):
             if key in table:
                 raise CaseError(f"mesh.build.{key} is not allowed with medium.kind='vacuum': "
                                 "there is no fluid to build")
@@ -382,7 +391,8 @@ def _mesh_build(table: Mapping[str, Any], base_dir: str | Path,
         sizing=read.string(table, "sizing", path, tuple(PRESETS), default=defaults.sizing),
         element_order=read.integer(table, "element_order", path, (1, 2),
                                    default=defaults.element_order),
-        remesh_surface=remesh)
+        remesh_surface=remesh,
+        section=section)
 
 
 def _check_roles(materials: Sequence[SolidSpec], fluid: FluidSpec | None,

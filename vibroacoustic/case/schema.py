@@ -182,6 +182,7 @@ class MeshBuildSpec:
     sizing: str = "reference"
     element_order: int = 1
     remesh_surface: bool = True
+    section: bool = False
 
 
 @dataclass(frozen=True)

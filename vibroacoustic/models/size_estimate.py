@@ -125,7 +125,8 @@ def fluid_size_estimate(glider: GliderGeometry | HullGlider, fluid: FluidDomain,
                              memory)
 
 
-def check_fluid_size(glider: GliderGeometry | HullGlider, fluid: FluidDomain, sizing: MeshSizing, *,
+def check_fluid_size(glider: GliderGeometry | HullGlider, fluid: FluidDomain,
+                     sizing: MeshSizing, *,
                      memory_bytes: int | None = None, disk_bytes: int | None = None
                      ) -> FluidSizeEstimate:
     """Refuse, before meshing, a fluid model that cannot be factorised on this machine.
