@@ -25,9 +25,8 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import trimesh
 
-from geometry import HullGlider
+from geometry import HullGlider, revolved_hull
 from studies._glider import GliderModel, run_media
 from vibroacoustic.models.glider_result import glider_dataset
 
@@ -41,17 +40,9 @@ MEDIA = ("vacuum", "water")
 
 def make_hull(path: Path) -> Path:
     """Write the hull's closed surface (STL, metres): an ellipsoidal nose of length
-    ``NOSE``, a cylinder of ``RADIUS`` and a tail closing as ``1 - s^2`` over ``TAIL``."""
-    t = np.linspace(0.0, 0.5 * np.pi, 16)
-    s = np.linspace(0.0, 1.0, 12)
-    x = np.r_[NOSE * (1 - np.cos(t)), np.linspace(NOSE, LENGTH - TAIL, 12)[1:-1],
-              LENGTH - TAIL + TAIL * s]
-    r = np.r_[RADIUS * np.sin(t), np.full(10, RADIUS), RADIUS * (1 - s ** 2)]
-    hull = trimesh.creation.revolve(np.c_[r, x], sections=48)  # about z
-    hull.apply_transform(trimesh.transformations.rotation_matrix(0.5 * np.pi, [0, 1, 0]))
-    if hull.volume < 0:
-        hull.invert()
-    hull.export(path)
+    ``NOSE``, a cylinder of ``RADIUS`` and a tail closing as ``1 - s^2`` over ``TAIL``
+    (:func:`geometry.revolved_hull`; any closed trimesh surface would do)."""
+    revolved_hull(RADIUS, LENGTH, NOSE, TAIL).export(path)
     return path
 
 

@@ -28,7 +28,8 @@ sizing
 cache
     :func:`cached_glider_mesh`: on-disk cache keyed by parameters and gmsh version.
 hull
-    Closed hull surfaces from STL/OBJ/PLY via trimesh: checks and mass properties.
+    Closed hull surfaces from STL/OBJ/PLY via trimesh: checks and mass properties, and
+    :func:`revolved_hull`, a hull of revolution to try.
 hull_fluid
     :func:`build_hull_fluid_mesh`: a user's hull with fluid and a spherical PML around it.
 hull_cad
@@ -60,7 +61,7 @@ from .sizing import (
 
 #: The hull functions, imported on first use (``geometry.hull`` imports trimesh).
 _HULL_NAMES = ("HullError", "HullProperties", "load_hull", "check_hull", "hull_properties",
-               "build_hull_mesh")
+               "build_hull_mesh", "revolved_hull")
 _HULL_FLUID_NAMES = ("build_hull_fluid_mesh",)
 _HULL_CAD_NAMES = ("build_cad_hull_mesh",)
 _HULL_GLIDER_NAMES = ("HullGlider", "build_hull_glider_mesh")

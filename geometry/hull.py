@@ -43,6 +43,7 @@ __all__ = [
     "build_hull_mesh",
     "filled_volume",
     "with_surface_fallback",
+    "revolved_hull",
 ]
 
 logger = logging.getLogger(__name__)
@@ -425,3 +426,35 @@ def with_surface_fallback(build: Callable[[bool], Path], remesh_surface: bool,
         except GmshError as second:
             raise GmshError(f"{what}: meshing the remeshed surface failed ({first}), and so "
                             f"did meshing on the file's own triangles ({second})") from second
+
+
+def revolved_hull(radius: float, length: float, nose: float, tail: float, *,
+                  sections: int = 48) -> trimesh.Trimesh:
+    """A closed hull of revolution about ``x``, from ``x = 0`` to ``length`` (m): an
+    ellipsoidal nose of length ``nose``, a cylinder of ``radius`` and a tail whose radius
+    closes as ``radius (1 - s^2)`` over ``tail`` (``s`` from 0 to 1), with ``sections``
+    facets round. A quick hull variant to try (export it with ``.export("hull.stl")``).
+
+    Raises
+    ------
+    ValueError
+        For a non-positive dimension, ``nose + tail >= length`` or fewer than 8 sections.
+    """
+    for name, value in (("radius", radius), ("length", length), ("nose", nose),
+                        ("tail", tail)):
+        check.positive(name, value)
+    if nose + tail >= length:
+        raise ValueError(f"nose + tail = {nose + tail!r} is not allowed: must be < "
+                         f"length={length!r} (the cylinder between them)")
+    if not isinstance(sections, int) or sections < 8:
+        raise ValueError(f"sections={sections!r} is not allowed: must be an integer >= 8")
+    t = np.linspace(0.0, 0.5 * np.pi, 16)
+    s = np.linspace(0.0, 1.0, 12)
+    x = np.r_[nose * (1 - np.cos(t)), np.linspace(nose, length - tail, 12)[1:-1],
+              length - tail + tail * s]
+    r = np.r_[radius * np.sin(t), np.full(10, radius), radius * (1 - s ** 2)]
+    hull = trimesh.creation.revolve(np.c_[r, x], sections=sections)  # about z
+    hull.apply_transform(trimesh.transformations.rotation_matrix(0.5 * np.pi, [0, 1, 0]))
+    if hull.volume < 0:
+        hull.invert()
+    return hull

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import gmsh
 import numpy as np
-import trimesh
 
 from exact.spheres import elastic_shell_response, pulsating_sphere_impedance
 from vibroacoustic.materials import ALUMINIUM, WATER
@@ -77,20 +76,3 @@ def capsule(occ):
     body = occ.addCylinder(0, 0, 0, L_MM, 0, 0, R_MM)
     occ.fuse([(3, body)], [(3, occ.addSphere(0, 0, 0, R_MM)),
                            (3, occ.addSphere(L_MM, 0, 0, R_MM))])
-
-
-def revolved_hull(radius: float = 0.1, length: float = 1.4, nose: float = 0.25,
-                  tail: float = 0.35, sections: int = 48) -> trimesh.Trimesh:
-    """A hull of revolution about ``x`` from ``x = 0`` to ``length`` (m): an ellipsoidal
-    nose of length ``nose``, a cylinder of ``radius`` and a tail that closes as
-    ``1 - s^2`` over ``tail`` (``sections`` facets round)."""
-    t = np.linspace(0.0, 0.5 * np.pi, 16)
-    s = np.linspace(0.0, 1.0, 12)
-    x = np.r_[nose * (1 - np.cos(t)), np.linspace(nose, length - tail, 12)[1:-1],
-              length - tail + tail * s]
-    r = np.r_[radius * np.sin(t), np.full(10, radius), radius * (1 - s ** 2)]
-    hull = trimesh.creation.revolve(np.c_[r, x], sections=sections)  # about z
-    hull.apply_transform(trimesh.transformations.rotation_matrix(0.5 * np.pi, [0, 1, 0]))
-    if hull.volume < 0:
-        hull.invert()
-    return hull

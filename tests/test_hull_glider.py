@@ -1,9 +1,10 @@
 """A user's hull as a glider (geometry.hull_glider.HullGlider): the section fitted to the
 hull, the solids it makes, its mesh, and the free glider's rigid-body response.
 
-The hull is one made outside the glider's parametric model (tests/hull_cases.py): a body
-of revolution of radius 0.1 m and length 1.4 m with an ellipsoidal nose and a tapering
-tail (the built-in glider: a 0.11 m cylinder with flat caps)."""
+The hull is one made outside the glider's parametric model
+(:func:`geometry.hull.revolved_hull`): a body of revolution of radius 0.1 m and length
+1.4 m with an ellipsoidal nose and a tapering tail (the built-in glider: a 0.11 m cylinder
+with flat caps)."""
 
 from __future__ import annotations
 
@@ -15,9 +16,9 @@ import pytest
 import trimesh
 
 from geometry import GliderGeometry, names, part_geometry
-from geometry.hull import HullError
+from geometry.hull import HullError, revolved_hull
 from geometry.hull_glider import HullGlider, build_hull_glider_mesh
-from hull_cases import L_MM, R_MM, capsule, revolved_hull, write_step
+from hull_cases import L_MM, R_MM, capsule, write_step
 from vibroacoustic.mesh import load_mesh
 
 #: Facets of the tests' hull gliders, m: coarser than the default (25 mm), so the hull's
@@ -25,10 +26,15 @@ from vibroacoustic.mesh import load_mesh
 FACET = 0.04
 
 
+def revolved(radius=0.1, length=1.4, nose=0.25, tail=0.35):
+    """The tests' hull (geometry.hull.revolved_hull), m."""
+    return revolved_hull(radius, length, nose, tail)
+
+
 @pytest.fixture(scope="module")
 def hull_file(tmp_path_factory):
     path = tmp_path_factory.mktemp("hull") / "revolved.stl"
-    revolved_hull().export(path)
+    revolved().export(path)
     return path
 
 
@@ -135,17 +141,17 @@ def test_a_step_hull_is_read_in_metres(tmp_path):
 
 
 @pytest.mark.parametrize("hull, kwargs, error, match", [
-    (revolved_hull(length=0.6, nose=0.1, tail=0.1), {}, HullError,
+    (revolved(length=0.6, nose=0.1, tail=0.1), {}, HullError,
      r"the hull reaches x = .* \(length 0.5\d+ m\) and the section .* needs"),
-    (revolved_hull(radius=0.03), {}, HullError,
+    (revolved(radius=0.03), {}, HullError,
      r"do not fit in this hull: its inscribed radius about the axis .* is 0.0\d+ m.*"
      r"ring2_thickness"),
-    (revolved_hull(), {"internals": GliderGeometry(hull_thickness=0.05)}, HullError,
+    (revolved(), {"internals": GliderGeometry(hull_thickness=0.05)}, HullError,
      "hull_thickness=0.05 m folds"),
-    (revolved_hull(), {"axis": (0.3, 0.0)}, HullError, "no cross-section|outside the hull"),
-    (revolved_hull(), {"units": "furlong"}, ValueError, "units='furlong' is not allowed"),
-    (revolved_hull(), {"internals": "default"}, ValueError, "internals of type str"),
-    (revolved_hull(), {"facet_size": 0.0}, ValueError, "facet_size=0.0 is not allowed"),
+    (revolved(), {"axis": (0.3, 0.0)}, HullError, "no cross-section|outside the hull"),
+    (revolved(), {"units": "furlong"}, ValueError, "units='furlong' is not allowed"),
+    (revolved(), {"internals": "default"}, ValueError, "internals of type str"),
+    (revolved(), {"facet_size": 0.0}, ValueError, "facet_size=0.0 is not allowed"),
 ])
 def test_bad_hulls_are_named(tmp_path, hull, kwargs, error, match):
     path = tmp_path / "hull.stl"
@@ -297,3 +303,19 @@ def test_bad_wings_are_named(hull_file, tmp_path, wings, match):
     with pytest.raises(HullError, match=match):
         glider = HullGlider(str(hull_file), facet_size=FACET, wings=str(path))
         part_geometry(glider)
+
+
+def test_the_revolved_hull_is_closed_and_refuses_bad_dimensions():
+    """The test hull: closed, outward, its volume within the 48 facets' chords of the
+    profile's (nose: half an ellipsoid, 2/3 pi R^2 L_n; tail: pi R^2 L_t int (1-s^2)^2 ds
+    = 8/15 pi R^2 L_t)."""
+    hull = revolved()
+    exact = math.pi * 0.1 ** 2 * (2 / 3 * 0.25 + (1.4 - 0.6) + 8 / 15 * 0.35)
+    chords = 48 / (2 * math.pi) * math.sin(2 * math.pi / 48)  # the 48-gon's area fraction
+    assert hull.is_watertight and hull.volume > 0
+    # the profile's 16 and 12 straight segments cut a little more off the nose and tail
+    assert exact * chords * 0.99 < hull.volume < exact * chords
+    with pytest.raises(ValueError, match=r"nose \+ tail = 1.5 is not allowed"):
+        revolved_hull(0.1, 1.4, 0.8, 0.7)
+    with pytest.raises(ValueError, match="radius=-0.1 is not allowed"):
+        revolved_hull(-0.1, 1.4, 0.25, 0.35)

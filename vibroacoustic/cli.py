@@ -87,6 +87,9 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument("--hull-units", choices=tuple(HULL_UNITS), default="m",
                        help="length unit of an STL, OBJ or PLY --hull (default m; CAD files "
                        "declare theirs)")
+    study.add_argument("--hull-wings", type=Path, default=None, metavar="FILE",
+                       help="with --hull: your own wings and fins (closed bodies, the hull's "
+                       "format, unit and coordinates) instead of the section's plates")
     study.add_argument("--freq-min", type=float, default=None, metavar="HZ",
                        help="lowest frequency, Hz (with --freq-max and --freq-count)")
     study.add_argument("--freq-max", type=float, default=None, metavar="HZ",
@@ -122,6 +125,8 @@ def build_parser() -> argparse.ArgumentParser:
                       help="glider only: place the section in this hull (as for 'study')")
     mesh.add_argument("--hull-units", choices=tuple(HULL_UNITS), default="m",
                       help="length unit of an STL, OBJ or PLY --hull (default m)")
+    mesh.add_argument("--hull-wings", type=Path, default=None, metavar="FILE",
+                      help="with --hull: your own wings and fins (as for 'study')")
     mesh.add_argument("--out", type=Path, default=Path("results") / "mesh", metavar="DIR",
                       help="output folder (default: ./results/mesh)")
 
@@ -288,6 +293,8 @@ def _model_option(args: argparse.Namespace, damping: str | float | None):
         changes["surface_average"] = args.surface_average
     if args.buoyancy is not None:
         changes["buoyancy"] = args.buoyancy
+    if getattr(args, "hull_wings", None) is not None and args.hull is None:
+        raise ValueError("--hull-wings is not allowed without --hull")
     if getattr(args, "hull", None) is not None:
         changes["glider"] = _hull_glider(args)
     if not changes:
@@ -305,7 +312,8 @@ def _hull_glider(args: argparse.Namespace):
 
     cached = getattr(args, "_hull_glider", None)
     if cached is None:
-        cached = HullGlider(str(args.hull), units=args.hull_units)
+        wings = None if args.hull_wings is None else str(args.hull_wings)
+        cached = HullGlider(str(args.hull), units=args.hull_units, wings=wings)
         args._hull_glider = cached
     return cached
 
@@ -424,6 +432,8 @@ def _write_mesh(args: argparse.Namespace) -> int:
     from geometry.render import render_mesh_png
 
     glider = GliderGeometry()
+    if args.hull_wings is not None and args.hull is None:
+        raise ValueError("--hull-wings is not allowed without --hull")
     if args.hull is not None and args.part != "glider":
         raise ValueError(f"--hull is not allowed with part={args.part!r}: only the glider has "
                          "a hull")
