@@ -455,7 +455,8 @@ def _loop(edges: np.ndarray) -> list[int]:
         neighbours.setdefault(int(b), []).append(int(a))
     start = int(edges[0][0])
     chain, previous, current = [start], -1, start
-    while all(len(v) == 2 for v in neighbours.values()):
+    simple = all(len(v) == 2 for v in neighbours.values())  # else not one closed loop
+    while simple:
         a, b = neighbours[current]
         following = b if a == previous else a
         if following == start:
@@ -472,8 +473,8 @@ def add_hull_glider_volumes(glider: HullGlider, fluid: FluidDomain | None = None
                             outside: bool = False) -> dict[str, list[int]]:
     """Build the hull glider's solids in the current OCC model, fragmented and synced.
 
-    With ``fluid``, its sphere and PML shell around the structure (groups ``fluid`` and
-    ``pml``); with ``outside`` (in vacuo), a box around it in the group ``outside``, for
+    With ``fluid``, its sphere (or box) and PML shell around the structure (groups
+    ``fluid`` and ``pml``); with ``outside`` (in vacuo), a box around it in the group ``outside``, for
     telling the wet surface, to be removed before meshing. The bore's air and the hollow
     nose and tail are removed.
 
@@ -501,7 +502,13 @@ def add_hull_glider_volumes(glider: HullGlider, fluid: FluidDomain | None = None
             tools.append(("plate", occ.addBox(w0, y, -0.5 * g.wing_thickness, g.wing_chord,
                                               y_tip - y_root, g.wing_thickness)))
     lower, upper = glider.bounding_box
-    if fluid is not None:
+    if fluid is not None and fluid.shape == "box":  # a Cartesian layer around a box
+        lo, hi = fluid.box(lower, upper)
+        size = [b - a for a, b in zip(lo, hi)]
+        t = fluid.pml_thickness
+        tools.append((names.FLUID, occ.addBox(*lo, *size)))
+        tools.append((names.PML, occ.addBox(*(a - t for a in lo), *(s + 2 * t for s in size))))
+    elif fluid is not None:
         centre, radius = fluid.sphere(lower, upper)
         tools.append((names.FLUID, occ.addSphere(*centre, radius)))
         tools.append((names.PML, occ.addSphere(*centre, radius + fluid.pml_thickness)))
@@ -604,7 +611,8 @@ def build_hull_glider_mesh(
     glider : HullGlider
         The hull and its section.
     fluid : FluidDomain, optional
-        A spherical fluid domain (``shape="sphere"``) and PML around the glider.
+        A fluid domain and its PML around the glider: a sphere, or a box with a Cartesian
+        layer (``shape="box"``, the air sweeps' upper bands).
     sizing : str or MeshSizing, optional
         A preset name or explicit sizing (default ``coarse``).
 
@@ -621,13 +629,14 @@ def build_hull_glider_mesh(
         glider_element_sizes,
         mesh_glider,
     )
-    from .hull_fluid import check_fluid_domain, check_volume
+    from .hull_fluid import check_volume
 
     if not isinstance(glider, HullGlider):
         raise ValueError(f"glider of type {type(glider).__name__} is not allowed: must be a "
                          "geometry.HullGlider")
-    if fluid is not None:
-        check_fluid_domain(fluid)
+    if fluid is not None and not isinstance(fluid, FluidDomain):
+        raise ValueError(f"fluid of type {type(fluid).__name__} is not allowed: must be a "
+                         "geometry.FluidDomain")
     sizing = sizing_preset(sizing)
     sizes = glider_element_sizes(glider.section, sizing, fluid=fluid)
     start = time.perf_counter()
@@ -648,11 +657,13 @@ def build_hull_glider_mesh(
         check_volume(names.WET_SURFACE, _enclosed_volume(surfaces[names.WET_SURFACE]),
                      envelope, ENVELOPE_TOLERANCE, "use a smaller facet_size")
     seconds = time.perf_counter() - start
-    sphere = None
-    if fluid is not None:
+    sphere = box = None
+    if fluid is not None and fluid.shape == "box":
+        box = fluid.box(*glider.bounding_box)
+    elif fluid is not None:
         sphere = fluid.sphere(*glider.bounding_box)
     vertices = nodes if sizing.element_order == 1 else count_vertices(out)
-    report = MeshReport(out, elements, nodes, vertices, seconds, sizes, sphere, None,
+    report = MeshReport(out, elements, nodes, vertices, seconds, sizes, sphere, box,
                         {"straightened": straightened, "solid_volumes_m3": solids,
                          "mesh_volumes_m3": meshed})
     logger.info("hull glider mesh %s: %d tetrahedra, %d nodes, %.1f s", out,

@@ -134,8 +134,7 @@ class GliderModel:
         all-aluminium parts.
     glider : GliderGeometry or HullGlider, optional
         The glider's dimensions (default the built-in glider's), or the section placed in
-        a user's hull (:class:`geometry.hull_glider.HullGlider`; in vacuo and in water:
-        :data:`SPLIT_MEDIA` need box fluid domains, which a hull glider has not).
+        a user's hull (:class:`geometry.hull_glider.HullGlider`).
     """
 
     damping: str | float = "viscoelastic"
@@ -166,15 +165,6 @@ class GliderModel:
     def is_hull_variant(self) -> bool:
         """Whether the glider is a user's hull (:class:`~geometry.hull_glider.HullGlider`)."""
         return self.glider is not None and not isinstance(self.glider, GliderGeometry)
-
-    def check_media(self, media: Sequence[str]) -> None:
-        """Refuse, before anything runs, a medium this model cannot sweep: the
-        :data:`SPLIT_MEDIA` on a hull glider (their upper bands are boxes)."""
-        split = [m for m in media if m in SPLIT_MEDIA]
-        if split and self.is_hull_variant:
-            raise ValueError(f"media {split} are not allowed with a hull glider: their bands "
-                             "above the sphere's are box fluid domains, and a hull glider's "
-                             "fluid is a sphere; sweep vacuum and water")
 
     @property
     def rubber(self) -> SolidMaterial:
@@ -211,7 +201,9 @@ class GliderModel:
                    else "mean |a| over the wing front")
         buoyancy = ("neutrally buoyant" if self.buoyancy == "neutral"
                     else "all-aluminium (paper) densities")
-        hull = f"; hull {Path(self.glider.hull).name}" if self.is_hull_variant else ""  # type: ignore[union-attr]
+        hull = ""
+        if self.is_hull_variant:
+            hull = f"; hull {Path(self.glider.hull).name}"  # type: ignore[union-attr]
         return f"{damping}; {average}; {buoyancy}{hull}"
 
     def as_dict(self) -> dict[str, Any]:
@@ -349,7 +341,6 @@ def run_media(media: Sequence[str], mesh: str, freq_hz: Sequence[float] | np.nda
     model : GliderModel, optional
         Damping, drives, surface average and buoyancy of the sweeps.
     """
-    model.check_media(media)
     freq = np.asarray(freq_hz, dtype=float)
     options = dict(sweep_options or {})
     reserved = sorted(set(options) & {"frequencies_hz", "configurations", "snapshots_hz",

@@ -165,11 +165,26 @@ def test_a_missing_hull_file_is_named(tmp_path):
         HullGlider(str(tmp_path / "nowhere.stl"))
 
 
-def test_a_hull_glider_is_refused_air(glider):
-    from studies._glider import GliderModel
+def test_a_box_of_fluid_goes_round_a_hull_glider(glider, tmp_path):
+    """The air sweeps' upper bands: a box of fluid and its Cartesian layer round the hull
+    glider (in water here, whose coarse elements keep the test short), with the fluid's
+    volume the box's less the structure's (the wet surface's enclosed volume)."""
+    from geometry import FluidDomain
+    from vibroacoustic.materials import WATER
+    from vibroacoustic.mesh import subdomain_volumes
 
-    with pytest.raises(ValueError, match=r"media \['air'\] are not allowed with a hull"):
-        GliderModel(glider=glider).check_media(("vacuum", "air"))
+    fluid = FluidDomain(WATER, shape="box", clearance=0.1, pml_thickness=0.1)
+    report = build_hull_glider_mesh(tmp_path / "box.msh", glider, fluid=fluid)
+    lo, hi = report.box
+    assert (lo, hi) == fluid.box(*glider.bounding_box)
+    mesh = load_mesh(report.path)
+    assert set(mesh.boundaries) >= {names.WET_SURFACE, names.FLUID_PML_INTERFACE,
+                                    names.PML_OUTER, names.WING_FRONT}
+    volumes = subdomain_volumes(mesh)
+    box = math.prod(b - a for a, b in zip(lo, hi))
+    assert volumes[names.FLUID] == pytest.approx(box - glider.displaced_volume(), rel=1e-6)
+    outer = math.prod(b - a + 0.2 for a, b in zip(lo, hi))
+    assert volumes[names.PML] == pytest.approx(outer - box, rel=1e-9)
 
 
 def test_the_free_hull_glider_moves_as_a_rigid_body_at_low_frequency(glider, tmp_path):
@@ -193,14 +208,15 @@ def test_the_free_hull_glider_moves_as_a_rigid_body_at_low_frequency(glider, tmp
     assert dataclasses.asdict(glider)["sha256"] == glider.sha256
 
 
-def test_the_command_refuses_air_for_a_hull_before_writing(hull_file, tmp_path, capsys):
-    """``study air_vs_water --hull``: exit status 2 and the reason, nothing written."""
+def test_the_command_names_a_missing_hull_before_writing(tmp_path, capsys):
+    """``study fig15 --hull`` of a file that is not there: exit status 2 and the file's
+    name, nothing written."""
     from vibroacoustic.cli import main
 
     out = tmp_path / "out"
-    assert main(["-q", "study", "air_vs_water", "--hull", str(hull_file), "--out",
+    assert main(["-q", "study", "fig15", "--hull", str(tmp_path / "nowhere.stl"), "--out",
                  str(out)]) == 2
-    assert "media ['air'] are not allowed with a hull glider" in capsys.readouterr().err
+    assert "nowhere.stl" in capsys.readouterr().err
     assert not out.exists()
 
 

@@ -401,12 +401,6 @@ def _run_studies(args: argparse.Namespace) -> int:
             print(f"vibroacoustic study: {name} takes no --scheduler/--workers",
                   file=sys.stderr)
             return 2
-        if "model" in options and hasattr(module, "MEDIA"):
-            try:  # a hull glider sweeps no air: say so before the other media run
-                options["model"].check_media(module.MEDIA)
-            except ValueError as err:
-                print(f"vibroacoustic study: {name}: {err}", file=sys.stderr)
-                return 2
         plans.append((name, module, options))
     with logging_redirect_tqdm(), _log_file(args.out, args.verbose):
         for name, module, options in tqdm(plans, desc="studies", unit="study",
