@@ -11,10 +11,11 @@ Usage::
 
     python examples/hull_variant.py [OUT_DIR]         # default: results/hull_variant
 
-Writes ``OUT_DIR/hull.stl``, ``OUT_DIR/hull_variant.png``, ``OUT_DIR/results.nc`` (the
-datasets of both gliders, :func:`vibroacoustic.models.glider_result.glider_dataset`) and
-``OUT_DIR/metadata.json``. On ``coarse`` at 200 frequencies from 10 to 2000 Hz it takes
-about 15 minutes on two cores (docs/hull_variants.md has the measured times). The same
+Writes ``OUT_DIR/hull.stl``, ``OUT_DIR/hull_variant.png``, ``OUT_DIR/built-in_glider.nc``
+and ``OUT_DIR/hull_variant.nc`` (each glider's dataset,
+:func:`vibroacoustic.models.glider_result.glider_dataset`) and ``OUT_DIR/metadata.json``
+(the sweeps'). On ``coarse`` at 200 frequencies from 10 to 2000 Hz it took 17 minutes on
+two cores, 7.6 GB at the peak (docs/hull_variants.md). The same
 sweep without code: ``vibroacoustic study fig15 fig16 fig17 --hull OUT_DIR/hull.stl``.
 """
 
@@ -66,11 +67,13 @@ def plot(datasets: dict, path: Path) -> Path:
                 if c != "none":
                     axes[1, col].semilogx(bands, m["band_insertion_loss_db"].sel(
                         configuration=c), styles[name], label=f"{name}, {c}")
-            limit = float(ds["valid_up_to_hz"].sel(medium=medium))
-            for row in range(2):
-                axes[row, col].axvspan(limit, bands.max() * 1.12, color="0.9", zorder=0)
-            axes[0, col].set_title(f"{medium}: wing acceleration, 1 N along x "
-                                   f"(grey: above {limit:.0f} Hz, not resolved)")
+    for col, medium in enumerate(MEDIA):
+        # grey where either glider's mesh stops resolving its waves
+        limit = min(float(ds["valid_up_to_hz"].sel(medium=medium)) for ds in datasets.values())
+        for row in range(2):
+            axes[row, col].axvspan(limit, 2500.0, color="0.9", zorder=0)
+        axes[0, col].set_title(f"{medium}: wing, 1 N along x (grey: above {limit:.0f} Hz)")
+        axes[1, col].set_title(f"{medium}: insertion loss (negative: the rings isolate)")
     for ax in axes[0]:
         ax.set_ylabel("band level, dB re 1e-6 m/s^2")
     for ax in axes[1]:

@@ -31,13 +31,13 @@ faces of the hull are flat (and a mesh of order 2 follows them).
 from __future__ import annotations
 
 import dataclasses
-import functools
 import hashlib
 import logging
 import math
 import os
 import tempfile
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -209,6 +209,8 @@ class HullGlider:
                 f"is {radius:.4g} m, at x = {at - shift[0]:.4g} m; with it as hull_radius, "
                 f"{err}") from err
         object.__setattr__(self, "section", section)
+        for i, wing in enumerate(wings):
+            _check_wing_root(wing, section, f"{self.wings}: body {i}")
         cavities = _end_cavities(surface, section, str(path))
         object.__setattr__(self, "_surface", surface)
         object.__setattr__(self, "_cavities", cavities)
@@ -264,11 +266,23 @@ class HullGlider:
         return self.hull_volume + self.part_geometry()[names.WING].volume
 
 
-@functools.lru_cache(maxsize=8)
+#: Part geometry of the hull gliders of this process, from their first OCC build (a
+#: fragment of the faceted hull: 24 s for the example hull's 3,766 facets).
+_PARTS: dict[HullGlider, dict[str, PartGeometry]] = {}
+
+
 def _part_geometry(glider: HullGlider) -> dict[str, PartGeometry]:
-    with gmsh_session("hull-glider-properties"):
-        vols = add_hull_glider_volumes(glider)
-        return {name: solid_properties(vols[name]) for name in names.STRUCTURE_VOLUMES}
+    if glider not in _PARTS:
+        with gmsh_session("hull-glider-properties"):
+            _remember_parts(glider, add_hull_glider_volumes(glider))
+    return _PARTS[glider]
+
+
+def _remember_parts(glider: HullGlider, vols: Mapping[str, list[int]]) -> None:
+    """Keep the part geometry of ``glider`` from its fragmented, synced solids."""
+    if len(_PARTS) >= 8:
+        _PARTS.pop(next(iter(_PARTS)))
+    _PARTS[glider] = {name: solid_properties(vols[name]) for name in names.STRUCTURE_VOLUMES}
 
 
 # ---- the hull surface ------------------------------------------------------------------
@@ -392,6 +406,18 @@ def _placed_wings(path: Path, units: str, size: float, shift: tuple[float, float
                             f"{upper[2]:.4g} m) does not reach into the hull: a wing or fin "
                             "must be joined to it")
     return bodies
+
+
+def _check_wing_root(wing: trimesh.Trimesh, section: GliderGeometry, source: str) -> None:
+    """Refuse a wing or fin with a vertex among the internals (``r`` below the battery's
+    radius, between the power module's front and the battery's end; the solids' fragment
+    catches any other overlap)."""
+    x, r = wing.vertices[:, 0], np.hypot(wing.vertices[:, 1], wing.vertices[:, 2])
+    inside = (x >= 0.0) & (x <= section.battery_end) & (r < section.battery_radius)
+    if inside.any():
+        raise HullError(f"{source}: a wing or fin reaches into the internals (a vertex at "
+                        f"r = {float(r[inside].min()):.4g} m, within the battery's radius "
+                        f"{section.battery_radius:.4g} m): end its root in the hull's wall")
 
 
 def _end_cavities(surface: trimesh.Trimesh, section: GliderGeometry, source: str
@@ -642,8 +668,8 @@ def build_hull_glider_mesh(
     start = time.perf_counter()
     with gmsh_session("hull-glider"):
         vols = add_hull_glider_volumes(glider, fluid, outside=fluid is None)
-        solids = {name: solid_properties(tags).volume for name, tags in vols.items()
-                  if name in names.STRUCTURE_VOLUMES}
+        _remember_parts(glider, vols)
+        solids = {name: part.volume for name, part in _PARTS[glider].items()}
         surfaces = classify_surfaces(glider.section, vols, fluid is not None, _wet_sides,
                                      whole_wing_front=bool(glider.wing_bodies))
         outside = vols.pop("outside", [])

@@ -43,6 +43,12 @@ def glider(hull_file):
     return HullGlider(str(hull_file), facet_size=FACET)
 
 
+@pytest.fixture(scope="module")
+def mesh_cache(tmp_path_factory):
+    """One mesh cache for the module: the in-vacuo mesh is built once."""
+    return tmp_path_factory.mktemp("mesh-cache")
+
+
 def _cap_volume(piece: trimesh.Trimesh, x: float) -> float:
     """Volume of an open surface closed by the plane ``x``: the divergence theorem with
     the field ``(x' - x, 0, 0)``, which vanishes on the plane (exact on flat triangles)."""
@@ -105,9 +111,10 @@ def test_the_solids_are_the_hull_less_bore_and_hollow_ends(glider):
         glider.hull_volume + parts[names.WING].volume, rel=1e-12)
 
 
-def test_the_hull_glider_mesh_has_the_glider_groups(glider, tmp_path):
-    report = build_hull_glider_mesh(tmp_path / "vacuo.msh", glider, sizing="coarse")
-    mesh = load_mesh(report.path)
+def test_the_hull_glider_mesh_has_the_glider_groups(glider, mesh_cache):
+    from geometry import cached_glider_mesh
+
+    mesh = load_mesh(cached_glider_mesh(glider, sizing="coarse", cache_dir=mesh_cache))
     assert set(mesh.subdomains) >= set(names.STRUCTURE_VOLUMES)
     assert set(mesh.boundaries) >= {names.WET_SURFACE, names.DRIVE, names.WING_FRONT,
                                     names.RING1_INNER, names.RING1_OUTER, names.RING2_INNER,
@@ -187,7 +194,7 @@ def test_a_box_of_fluid_goes_round_a_hull_glider(glider, tmp_path):
     assert volumes[names.PML] == pytest.approx(outer - box, rel=1e-9)
 
 
-def test_the_free_hull_glider_moves_as_a_rigid_body_at_low_frequency(glider, tmp_path):
+def test_the_free_hull_glider_moves_as_a_rigid_body_at_low_frequency(glider, mesh_cache):
     """1 N along the axis on the power module of the free, unisolated hull glider at 5 Hz:
     far below its first elastic mode the structure translates as one rigid body, so the
     wing's acceleration is ``F / M`` with ``M`` the mesh's mass (``t^T M t``). The
@@ -195,7 +202,7 @@ def test_the_free_hull_glider_moves_as_a_rigid_body_at_low_frequency(glider, tmp
     elastic mode above 160 Hz (the unisolated built-in glider's is above 300 Hz)."""
     from vibroacoustic.models.glider import GliderSweep
 
-    sweep = GliderSweep(("none",), glider=glider, drives=("x",), cache_dir=tmp_path)
+    sweep = GliderSweep(("none",), glider=glider, drives=("x",), cache_dir=mesh_cache)
     mass = sweep.buoyancy_report()["mesh_mass_kg"]["none"]
     result = sweep.run([5.0], progress=False)
     accel = float(np.ravel(result.accel["none"])[0])
@@ -296,11 +303,11 @@ def test_your_own_wings_and_fin_replace_the_plates(hull_file, tmp_path):
     _wings_and_fin(root=0.094).export(wings)
     glider = HullGlider(str(hull_file), facet_size=FACET, wings=str(wings))
     assert glider.section.wing_thickness == pytest.approx(0.006, abs=1e-9)
-    volume = part_geometry(glider)[names.WING].volume
+    mesh = load_mesh(build_hull_glider_mesh(tmp_path / "wings.msh", glider).path)
+    volume = part_geometry(glider)[names.WING].volume  # from the mesh build's solids
     boxes = 2 * 0.2 * 0.356 * 0.012 + 0.15 * 0.006 * 0.17
     outside_radius = 2 * 0.2 * 0.35 * 0.012 + 0.15 * 0.006 * (0.2 - 0.0918)
     assert outside_radius < volume < boxes
-    mesh = load_mesh(build_hull_glider_mesh(tmp_path / "wings.msh", glider).path)
     from vibroacoustic.mesh import boundary_areas
 
     areas = boundary_areas(mesh)
@@ -311,14 +318,13 @@ def test_your_own_wings_and_fin_replace_the_plates(hull_file, tmp_path):
 @pytest.mark.parametrize("wings, match", [
     (trimesh.creation.box(extents=[0.2, 0.2, 0.01]).apply_translation([0.8, 0.5, 0.0]),
      "body 0 .* does not reach into the hull"),
-    (_wings_and_fin(root=0.03), "a wing or fin reaches into 'battery'"),
+    (_wings_and_fin(root=0.03), "body 0: a wing or fin reaches into the internals"),
 ])
 def test_bad_wings_are_named(hull_file, tmp_path, wings, match):
     path = tmp_path / "wings.stl"
     wings.export(path)
     with pytest.raises(HullError, match=match):
-        glider = HullGlider(str(hull_file), facet_size=FACET, wings=str(path))
-        part_geometry(glider)
+        HullGlider(str(hull_file), facet_size=FACET, wings=str(path))
 
 
 def test_the_revolved_hull_is_closed_and_refuses_bad_dimensions():
