@@ -32,7 +32,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from geometry._files import atomic_path, atomic_write
+from geometry._files import atomic_write
 
 if TYPE_CHECKING:
     import xarray

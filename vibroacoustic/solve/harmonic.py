@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -148,7 +148,7 @@ class HarmonicProblem:
 
     def _solve(self, freq: float, backend: str) -> HarmonicSolution:
         omega = float(angular_frequency(freq))
-        f, d = self.free_dofs, self.prescribed_dofs
+        f = self.free_dofs
         xd = self.prescribed_values
         cases = xd.shape[1:]  # () for one load case, (k,) for k cases
         load = self.load.reshape((-1,) + (1,) * len(cases))
