@@ -37,6 +37,7 @@ __all__ = [
     "HullProperties",
     "UNITS",
     "load_hull",
+    "read_surface",
     "check_hull",
     "self_intersections",
     "hull_properties",
@@ -230,21 +231,35 @@ def load_hull(
     HullError
         See :func:`check_hull`; also for unreadable files or several bodies.
     """
+    path = Path(path)
+    mesh = read_surface(path, units)
+    if fix_orientation and mesh.is_watertight and mesh.is_winding_consistent and mesh.volume < 0:
+        mesh.invert()
+    outer_and_cavities(mesh, str(path))
+    check_hull(mesh, source=str(path))
+    return mesh
+
+
+def read_surface(path: str | os.PathLike[str], units: str = "m") -> trimesh.Trimesh:
+    """The triangles of a surface file (STL, OBJ, PLY) as one mesh in metres, unchecked.
+
+    Raises
+    ------
+    ValueError
+        For a unit not in :data:`UNITS`.
+    HullError
+        For a file trimesh cannot read as triangles.
+    """
     if units not in UNITS:
         raise ValueError(f"units={units!r} is not allowed: must be one of {sorted(UNITS)}")
-    path = Path(path)
     try:
-        mesh = trimesh.load(path, force="mesh", process=True)
+        mesh = trimesh.load(Path(path), force="mesh", process=True)
     except Exception as exc:  # trimesh raises many kinds
         raise HullError(f"{path}: cannot be read as a triangle surface: {exc}") from exc
     if not isinstance(mesh, trimesh.Trimesh):
         raise HullError(f"{path}: did not load as a single triangle mesh")
     mesh = mesh.copy()
     mesh.apply_scale(UNITS[units])
-    if fix_orientation and mesh.is_watertight and mesh.is_winding_consistent and mesh.volume < 0:
-        mesh.invert()
-    outer_and_cavities(mesh, str(path))
-    check_hull(mesh, source=str(path))
     return mesh
 
 

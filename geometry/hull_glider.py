@@ -58,6 +58,7 @@ from .hull import (
     filled_volume,
     load_hull,
     outer_and_cavities,
+    read_surface,
     self_intersections,
 )
 from .hull_cad import CAD_SUFFIXES, MILLIMETRE_SUFFIXES, import_solids
@@ -321,14 +322,7 @@ def _read_bodies(path: Path, units: str, size: float, what: str) -> list[trimesh
 
 def _surface_bodies(path: Path, units: str) -> list[trimesh.Trimesh]:
     """The closed bodies of a surface file (wings and fins: several allowed), metres."""
-    try:
-        mesh = trimesh.load(path, force="mesh", process=True)
-    except Exception as exc:  # trimesh raises many kinds
-        raise HullError(f"{path}: cannot be read as a triangle surface: {exc}") from exc
-    if not isinstance(mesh, trimesh.Trimesh):
-        raise HullError(f"{path}: did not load as a triangle mesh")
-    mesh.apply_scale(UNITS[units])
-    bodies = list(mesh.split(only_watertight=False))
+    bodies = list(read_surface(path, units).split(only_watertight=False))
     for body in bodies:
         check_hull(body, source=str(path))
     return bodies

@@ -227,6 +227,25 @@ def test_the_command_names_a_missing_hull_before_writing(tmp_path, capsys):
     assert not out.exists()
 
 
+def _section_case(path, hull_file, build: str, rest: str):
+    """A case file in vacuo at 5 Hz whose ``[mesh.build]`` places the section in
+    ``hull_file`` (facets of :data:`FACET`), with ``build`` added to that table."""
+    path.write_text(f"""
+[mesh]
+file = "{path.stem}.msh"
+[mesh.build]
+hull = "{hull_file}"
+mesh_size = {FACET}
+section = true
+{build}
+[frequencies]
+values_hz = [5.0]
+[medium]
+kind = "vacuum"
+{rest}""")
+    return path
+
+
 def test_a_case_file_meshes_and_solves_a_hull_glider(hull_file, tmp_path):
     """``[mesh.build] section = true``: the case meshes the hull glider itself and solves
     it as a case; the free, unisolated section under 1 N along x at 5 Hz accelerates as a
@@ -235,19 +254,7 @@ def test_a_case_file_meshes_and_solves_a_hull_glider(hull_file, tmp_path):
 
     parts = "".join(f'[materials.{name}]\npreset = "aluminium"\n'
                     for name in names.STRUCTURE_VOLUMES)
-    case = tmp_path / "hull_glider.toml"
-    case.write_text(f"""
-[mesh]
-file = "hull_glider.msh"
-[mesh.build]
-hull = "{hull_file}"
-mesh_size = {FACET}
-section = true
-sizing = "coarse"
-[frequencies]
-values_hz = [5.0]
-[medium]
-kind = "vacuum"
+    case = _section_case(tmp_path / "hull_glider.toml", hull_file, 'sizing = "coarse"', f"""
 {parts}
 [loads.drive]
 force_n = [1.0, 0.0, 0.0]
@@ -264,22 +271,8 @@ responses = ["wing_front"]
 def test_a_case_section_refuses_the_hull_options(hull_file, tmp_path):
     from vibroacoustic.case import CaseError, load_case
 
-    case = tmp_path / "bad.toml"
-    case.write_text(f"""
-[mesh]
-file = "x.msh"
-[mesh.build]
-hull = "{hull_file}"
-mesh_size = 0.03
-section = true
-element_order = 2
-[frequencies]
-values_hz = [5.0]
-[medium]
-kind = "vacuum"
-[materials.frame]
-preset = "aluminium"
-""")
+    case = _section_case(tmp_path / "bad.toml", hull_file, "element_order = 2",
+                         '[materials.frame]\npreset = "aluminium"\n')
     with pytest.raises(CaseError, match="mesh.build.element_order is not allowed with "
                                         "section = true"):
         load_case(case)
