@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import pickle
 
 import numpy as np
 import pytest
@@ -85,6 +86,11 @@ def test_the_section_is_fitted_to_the_hull(glider):
     assert g.power_module_radius == pytest.approx(
         g.hull_radius - g.hull_thickness - g.ring2_thickness - g.battery_sleeve_thickness
         - g.ring1_thickness, abs=1e-15)
+    # it travels to a Dask worker whole: equal, and with its faceted surfaces
+    copy = pickle.loads(pickle.dumps(glider))
+    assert copy == glider and hash(copy) == hash(glider)
+    np.testing.assert_array_equal(copy.surface.vertices, glider.surface.vertices)
+    assert len(copy.cavities) == len(glider.cavities) == 2
 
 
 def test_the_solids_are_the_hull_less_bore_and_hollow_ends(glider):
