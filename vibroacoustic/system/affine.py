@@ -174,6 +174,16 @@ class AffineOperator:
         return AffineOperator([(c, left @ m @ right) for c, m in zip(self.coefficients,
                                                                      self.matrices)])
 
+    def with_term_scales(self, scales: Sequence[complex] | np.ndarray) -> AffineOperator:
+        """``sum_j s_j f_j(omega) A_j``: each term's matrix times its scale (a term of scale
+        1 keeps its matrix, not a copy)."""
+        values = np.asarray(scales, dtype=complex)
+        if values.shape != (len(self.matrices),):
+            raise ValueError(f"scales of shape {values.shape} is not allowed: the operator "
+                             f"has {len(self.matrices)} terms")
+        return AffineOperator([(c, m if v == 1 else (v if v.imag else v.real) * m)
+                               for c, m, v in zip(self.coefficients, self.matrices, values)])
+
     def __add__(self, other: AffineOperator) -> AffineOperator:
         return AffineOperator(list(zip(self.coefficients, self.matrices))
                               + list(zip(other.coefficients, other.matrices)))

@@ -60,6 +60,7 @@ from ..materials import FractionalZener, SolidMaterial
 from ..physics.elasticity import body_force, surface_traction
 from .affine import MINUS_OMEGA_SQUARED, ONE, AffineOperator
 from .coefficients import Coefficient
+from .design import DesignOperator
 from .elasticity_blocks import SubdomainMatrices, assemble_subdomain_matrices
 
 __all__ = ["StructuralModel", "SubdomainMatrices", "WHOLE_MESH", "viscoelastic_coefficients"]
@@ -232,17 +233,21 @@ class StructuralModel:
             return kuu.tocsr()
         return sp.bmat([[kuu, b.T], [b, kpp]], format="csr")
 
-    def _stiffness_terms(self, materials: Mapping[str, SolidMaterial] | None
+    def _stiffness_terms(self, materials: Mapping[str, SolidMaterial] | None,
+                         exclude: set[str] | None = None
                          ) -> list[tuple[Coefficient, sp.csr_matrix]]:
         """``[(1, K_c), (g_m, K_m), (1/g_m, P_m), ...]``: the frequency-independent stiffness
         first (left out when it is empty: every subdomain viscoelastic, none mixed), then
-        per viscoelastic model its displacement and (if mixed) pressure parts."""
+        per viscoelastic model its displacement and (if mixed) pressure parts; without the
+        material stiffness of the subdomains in ``exclude`` (their coupling ``B`` stays)."""
+        left_out = exclude or set()
         by_model: dict[FractionalZener, list[str]] = {}
         for name in self.blocks:
             model = self._material(name, materials).viscoelastic
-            if model is not None:
+            if model is not None and name not in left_out:
                 by_model.setdefault(model, []).append(name)
-        constant = set(self.blocks) - {n for names in by_model.values() for n in names}
+        constant = (set(self.blocks) - left_out
+                    - {n for names in by_model.values() for n in names})
         any_mixed = any(block.divergence is None for block in self.blocks.values())
         terms = []
         if constant or any_mixed:
@@ -278,6 +283,41 @@ class StructuralModel:
         self._check_override(materials)
         return AffineOperator([*self._stiffness_terms(materials),
                                (MINUS_OMEGA_SQUARED, self.mass(materials))])
+
+    def design_operator(self, designable: Sequence[str],
+                        materials: Mapping[str, SolidMaterial] | None = None
+                        ) -> DesignOperator:
+        """``A(omega)`` with the stiffness of each part in ``designable`` as terms of its
+        own (:mod:`vibroacoustic.system.design`): a design that multiplies a part's
+        modulus by ``s`` scales its terms by ``s`` and ``1 / s``, with no re-assembly.
+        Equal to :meth:`operator` of the same ``materials`` (the terms are only split).
+
+        Raises
+        ------
+        ValueError
+            For a part that is not a subdomain of this structure, or none given.
+        """
+        self._check_override(materials)
+        chosen = list(dict.fromkeys(designable))
+        unknown = sorted(set(chosen) - set(self.blocks))
+        if not chosen or unknown:
+            raise ValueError(f"designable={list(designable)!r} is not allowed: name one or more "
+                             f"of the subdomains {sorted(self.blocks)}")
+        rest = self._stiffness_terms(materials, exclude=set(chosen))
+        terms = list(rest)
+        modulus: dict[str, int] = {}
+        pressure: dict[str, int] = {}
+        for name in chosen:
+            model = self._material(name, materials).viscoelastic
+            g, inverse = (ONE, ONE) if model is None else viscoelastic_coefficients(model)
+            modulus[name] = len(terms)
+            terms.append((g, self._stiffness_part(materials, {name}, set(), coupling=False)))
+            if self.blocks[name].divergence is None:  # mixed: its pressure block
+                pressure[name] = len(terms)
+                terms.append((inverse, self._stiffness_part(materials, set(), {name},
+                                                            coupling=False)))
+        terms.append((MINUS_OMEGA_SQUARED, self.mass(materials)))
+        return DesignOperator(AffineOperator(terms), modulus, pressure)
 
     def _check_override(self, materials: Mapping[str, SolidMaterial] | None) -> None:
         if materials is None:
