@@ -15,8 +15,12 @@ and the wing plates, on the hull's axis. The hull becomes the ``frame``:
 * between the bore and the outer surface the hull is solid (where the hull is wider than
   the bore, a thicker wall);
 * the **wing** is the two plates of the section, from inside the hull wall out to
-  ``wing_span`` beyond the hull's widest ``|y|``; the plates' parts inside the hull
-  belong to the frame.
+  ``wing_span`` beyond the hull's widest ``|y|``, or the user's own wing and fin bodies
+  (``wings=``); their parts inside the hull belong to the frame.
+
+One OCC fragment of all these solids (and of the fluid sphere or box and its PML) makes
+every interface conforming; each piece is named by the solids it lies in
+(:func:`add_hull_glider_volumes`).
 
 Everything is placed in the section's frame (the axis is ``x``, the power module's front
 face at ``x = 0``): the hull's coordinates are shifted by :attr:`HullGlider.shift`. The
