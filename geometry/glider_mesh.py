@@ -292,7 +292,8 @@ def classify_surfaces(
     for s, a in adjacent.items():
         box = bounding_box(2, s)
         flat_x = box[3] - box[0] < tol
-        is_wet = _on_hull(g, s, a, box, with_fluid) if wet_sides is None else wet_sides(a)
+        is_wet = (_on_hull(g, s, a, box, with_fluid, tol) if wet_sides is None
+                  else wet_sides(a))
         if is_wet:
             wet.append(s)
             if a & {names.WING} and (whole_wing_front or (flat_x and abs(box[0] - w0) < tol)):
@@ -315,11 +316,11 @@ def classify_surfaces(
 
 
 def _on_hull(g: GliderGeometry, s: int, a: set[str], box: tuple[float, ...],
-             with_fluid: bool) -> bool:
+             with_fluid: bool, tol: float) -> bool:
     """Whether surface ``s`` (between groups ``a``, bounding ``box``) is wet: on the
     outer shape of the built-in glider (wing faces, hull faces at radius ``R``, the outer
-    caps), and with a fluid also between the structure and the fluid."""
-    tol = 1e-6 + 1e-5 * g.hull_radius
+    caps, to within ``tol`` m), and with a fluid also between the structure and the
+    fluid."""
     x0, x1 = g.hull_extent
     bx0, by0, bz0, bx1, by1, bz1 = box
     flat_x = bx1 - bx0 < tol

@@ -293,9 +293,7 @@ def _model_option(args: argparse.Namespace, damping: str | float | None):
         changes["surface_average"] = args.surface_average
     if args.buoyancy is not None:
         changes["buoyancy"] = args.buoyancy
-    if getattr(args, "hull_wings", None) is not None and args.hull is None:
-        raise ValueError("--hull-wings is not allowed without --hull")
-    if getattr(args, "hull", None) is not None:
+    if args.hull is not None:
         changes["glider"] = _hull_glider(args)
     if not changes:
         return None
@@ -307,15 +305,11 @@ def _model_option(args: argparse.Namespace, damping: str | float | None):
 
 
 def _hull_glider(args: argparse.Namespace):
-    """The :class:`geometry.HullGlider` of --hull and --hull-units (read and fitted once)."""
+    """The :class:`geometry.HullGlider` of --hull, --hull-units and --hull-wings."""
     from geometry.hull_glider import HullGlider
 
-    cached = getattr(args, "_hull_glider", None)
-    if cached is None:
-        wings = None if args.hull_wings is None else str(args.hull_wings)
-        cached = HullGlider(str(args.hull), units=args.hull_units, wings=wings)
-        args._hull_glider = cached
-    return cached
+    wings = None if args.hull_wings is None else str(args.hull_wings)
+    return HullGlider(str(args.hull), units=args.hull_units, wings=wings)
 
 
 def _sweep_options(args: argparse.Namespace) -> dict:
@@ -370,8 +364,11 @@ def _run_studies(args: argparse.Namespace) -> int:
         freq_hz = _frequency_option(args)
         _check_parallel_options(args)
         damping = _damping_option(args.damping)
+        if args.hull_wings is not None and args.hull is None:
+            raise ValueError("--hull-wings is not allowed without --hull")
         model = _model_option(args, damping)
-        glider_flags = _model_option(args, None) is not None
+        glider_flags = any(value is not None for value in (
+            args.drives, args.surface_average, args.buoyancy, args.hull))
     except (ValueError, OSError) as err:  # OSError: a --hull file that cannot be read
         print(f"vibroacoustic study: {err}", file=sys.stderr)
         return 2
