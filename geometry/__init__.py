@@ -37,7 +37,9 @@ hull_cad
     or with fluid and PML.
 hull_glider
     :class:`HullGlider`: the glider's section (internals, rings, wings) placed in a
-    user's hull, and :func:`build_hull_glider_mesh`.
+    user's hull, and its solids.
+hull_glider_mesh
+    :func:`build_hull_glider_mesh`: a hull glider's mesh, in vacuo or in a fluid.
 render
     :func:`render_mesh_png`: a PNG picture of a mesh's surfaces.
 
@@ -64,7 +66,8 @@ _HULL_NAMES = ("HullError", "HullProperties", "load_hull", "check_hull", "hull_p
                "build_hull_mesh", "revolved_hull")
 _HULL_FLUID_NAMES = ("build_hull_fluid_mesh",)
 _HULL_CAD_NAMES = ("build_cad_hull_mesh",)
-_HULL_GLIDER_NAMES = ("HullGlider", "build_hull_glider_mesh")
+_HULL_GLIDER_NAMES = ("HullGlider",)
+_HULL_GLIDER_MESH_NAMES = ("build_hull_glider_mesh",)
 
 __all__ = [
     "names",
@@ -90,6 +93,7 @@ __all__ = [
     *_HULL_FLUID_NAMES,
     *_HULL_CAD_NAMES,
     *_HULL_GLIDER_NAMES,
+    *_HULL_GLIDER_MESH_NAMES,
 ]
 
 
@@ -110,4 +114,8 @@ def __getattr__(name: str) -> object:
         from . import hull_glider
 
         return getattr(hull_glider, name)
+    if name in _HULL_GLIDER_MESH_NAMES:
+        from . import hull_glider_mesh
+
+        return getattr(hull_glider_mesh, name)
     raise AttributeError(f"module 'geometry' has no attribute {name!r}")

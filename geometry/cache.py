@@ -151,7 +151,7 @@ def cached_glider_mesh(
     cache_dir: str | os.PathLike[str] | None = None,
 ) -> Path:
     """:func:`geometry.glider_mesh.build_glider_mesh` through the cache
-    (:func:`geometry.hull_glider.build_hull_glider_mesh` for a
+    (:func:`geometry.hull_glider_mesh.build_hull_glider_mesh` for a
     :class:`~geometry.hull_glider.HullGlider`).
 
     The three isolation configurations share one mesh, so there is one entry per
@@ -172,7 +172,7 @@ def cached_glider_mesh(
             lambda path: build_glider_mesh(path, glider, fluid=fluid, sizing=sizing),
             cache_dir,
         )
-    from .hull_glider import build_hull_glider_mesh
+    from .hull_glider_mesh import build_hull_glider_mesh
 
     return cached_mesh(  # a HullGlider: its key holds the hull file's digest
         "hull-glider" if fluid is None else "hull-glider-fluid",

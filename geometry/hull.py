@@ -38,6 +38,7 @@ __all__ = [
     "UNITS",
     "load_hull",
     "read_surface",
+    "meshed_surface",
     "check_hull",
     "self_intersections",
     "hull_properties",
@@ -261,6 +262,24 @@ def read_surface(path: str | os.PathLike[str], units: str = "m") -> trimesh.Trim
     mesh = mesh.copy()
     mesh.apply_scale(UNITS[units])
     return mesh
+
+
+def meshed_surface(scale: float, surfaces: list[int] | None = None) -> trimesh.Trimesh:
+    """The meshed triangles of the current gmsh model's ``surfaces`` (default all) as one
+    surface, coordinates times ``scale``; a curved triangle counts by its corners."""
+    tags, coords, _ = gmsh.model.mesh.getNodes()
+    index = np.full(int(tags.max()) + 1, -1)
+    index[tags] = np.arange(tags.size)
+    entities = ([t for _, t in gmsh.model.getEntities(2)] if surfaces is None else surfaces)
+    faces = []
+    for s in entities:
+        types, _, nodes = gmsh.model.mesh.getElements(2, s)
+        for element_type, n in zip(types, nodes):
+            per = gmsh.model.mesh.getElementProperties(element_type)[3]
+            faces.append(index[np.asarray(n, dtype=np.int64).reshape(-1, per)[:, :3]])
+    if not faces:
+        raise GmshError("gmsh produced no triangles on the surface")
+    return trimesh.Trimesh(scale * coords.reshape(-1, 3), np.concatenate(faces), process=True)
 
 
 def outer_and_cavities(mesh: trimesh.Trimesh, source: str

@@ -27,8 +27,8 @@ face at ``x = 0``): the hull's coordinates are shifted by :attr:`HullGlider.shif
 surface is first remeshed at ``facet_size``, and the solids are the faceted ones: the
 faces of the hull are flat (and a mesh of order 2 follows them).
 
-:func:`build_hull_glider_mesh` meshes it with the groups and the sizing of
-:func:`geometry.glider_mesh.build_glider_mesh`, so that
+:func:`geometry.hull_glider_mesh.build_hull_glider_mesh` meshes it with the groups and
+the sizing of :func:`geometry.glider_mesh.build_glider_mesh`, so that
 :class:`vibroacoustic.models.glider.GliderSweep` runs it as it runs the built-in glider.
 """
 
@@ -38,9 +38,7 @@ import dataclasses
 import hashlib
 import logging
 import math
-import os
 import tempfile
-import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -59,16 +57,15 @@ from .hull import (
     HullError,
     add_hull_shells,
     check_hull,
-    filled_volume,
     load_hull,
+    meshed_surface,
     outer_and_cavities,
     read_surface,
     self_intersections,
 )
 from .hull_cad import CAD_SUFFIXES, MILLIMETRE_SUFFIXES, import_solids
-from .sizing import MeshSizing, sizing_preset
 
-__all__ = ["HullGlider", "build_hull_glider_mesh", "DEFAULT_FACET_SIZE"]
+__all__ = ["HullGlider", "add_hull_glider_volumes", "DEFAULT_FACET_SIZE"]
 
 logger = logging.getLogger(__name__)
 
@@ -76,13 +73,6 @@ logger = logging.getLogger(__name__)
 #: ``coarse`` is about 34 mm; 25 mm facets keep the chord sagitta on a 0.1 m radius at
 #: 0.8 mm.
 DEFAULT_FACET_SIZE = 0.025
-
-#: Largest difference between the volume the meshed wet surface encloses and the hull's
-#: with the wings': both are flat-faced, so only a mesh that lost part of the body differs.
-#: (A part's own tetrahedra are not checked against its solid: straight-sided elements
-#: cut the chords of the round parts, -3.0 % on the power module and +8.1 % on the frame
-#: that the bore's chords enlarge, on ``coarse``; the report gives both.)
-ENVELOPE_TOLERANCE = 0.01
 
 _INTERNALS = (names.POWER_MODULE, names.RING1, names.BATTERY, names.RING2)
 
@@ -279,7 +269,7 @@ _PARTS: dict[HullGlider, dict[str, PartGeometry]] = {}
 def _part_geometry(glider: HullGlider) -> dict[str, PartGeometry]:
     if glider not in _PARTS:
         with gmsh_session("hull-glider-properties"):
-            _remember_parts(glider, add_hull_glider_volumes(glider))
+            add_hull_glider_volumes(glider)  # keeps the parts' geometry
     return _PARTS[glider]
 
 
@@ -306,7 +296,7 @@ def _read_bodies(path: Path, units: str, size: float, what: str) -> list[trimesh
             gmsh.option.setNumber("Mesh.MeshSizeMax", size / scale)
             gmsh.option.setNumber("Mesh.MeshSizeMin", 0.1 * size / scale)
             gmsh.model.mesh.generate(2)
-            bodies = [_meshed_triangles(scale, [abs(t) for _, t in gmsh.model.getBoundary(
+            bodies = [meshed_surface(scale, [abs(t) for _, t in gmsh.model.getBoundary(
                 [(3, v)], oriented=False)]) for v in solids]
     else:
         if what == "hull":
@@ -341,27 +331,11 @@ def _remeshed(shell: trimesh.Trimesh, size: float, path: Path) -> trimesh.Trimes
             gmsh.option.setNumber("Mesh.MeshSizeMax", size)
             gmsh.option.setNumber("Mesh.MeshSizeMin", 0.1 * size)
             gmsh.model.mesh.generate(2)
-            return _meshed_triangles(1.0)
+            return meshed_surface(1.0)
     except GmshError as err:
         logger.warning("%s: remeshing the surface failed (%s); its own triangles are the "
                        "facets", path, err)
         return shell
-
-
-def _meshed_triangles(scale: float, surfaces: list[int] | None = None) -> trimesh.Trimesh:
-    """The triangles of the current model's ``surfaces`` (default all) as one surface,
-    coordinates times ``scale``."""
-    tags, coords, _ = gmsh.model.mesh.getNodes()
-    index = np.full(int(tags.max()) + 1, -1)
-    index[tags] = np.arange(tags.size)
-    if surfaces is None:
-        nodes = gmsh.model.mesh.getElementsByType(2)[1]
-    else:
-        nodes = np.concatenate([gmsh.model.mesh.getElementsByType(2, s)[1] for s in surfaces])
-    if not len(nodes):
-        raise GmshError("gmsh produced no triangles on the hull's surface")
-    faces = index[np.asarray(nodes, dtype=np.int64).reshape(-1, 3)]
-    return trimesh.Trimesh(scale * coords.reshape(-1, 3), faces, process=True)
 
 
 def _inscribed_radius(surface: trimesh.Trimesh, x0: float, x1: float, size: float
@@ -500,7 +474,8 @@ def add_hull_glider_volumes(glider: HullGlider, fluid: FluidDomain | None = None
     With ``fluid``, its sphere (or box) and PML shell around the structure (groups
     ``fluid`` and ``pml``); with ``outside`` (in vacuo), a box around it in the group ``outside``, for
     telling the wet surface, to be removed before meshing. The bore's air and the hollow
-    nose and tail are removed.
+    nose and tail are removed. The parts' geometry is kept for
+    :meth:`HullGlider.part_geometry` (the structure is the same with or without fluid).
 
     Returns
     -------
@@ -559,6 +534,7 @@ def add_hull_glider_volumes(glider: HullGlider, fluid: FluidDomain | None = None
     missing = [n for n in names.STRUCTURE_VOLUMES if n not in vols]
     if missing:
         raise GmshError(f"the hull glider has no {missing} after fragmenting")
+    _remember_parts(glider, vols)
     return vols
 
 
@@ -587,109 +563,3 @@ def _region(parents: set[str]) -> str | None:
     if names.PML in parents:
         return names.PML
     return "outside"
-
-
-# ---- the mesh --------------------------------------------------------------------------
-def _wet_sides(sides: set[str]) -> bool:
-    """A hull glider's wet surface: between one structural part and the fluid (or, in
-    vacuo, the box outside)."""
-    return len(sides & set(names.STRUCTURE_VOLUMES)) == 1 and bool(
-        sides & {names.FLUID, "outside"})
-
-
-def _enclosed_volume(surfaces: list[int]) -> float:
-    """Volume the meshed triangles of ``surfaces`` enclose (their corners), m^3."""
-    tags, coords, _ = gmsh.model.mesh.getNodes()
-    index = np.full(int(tags.max()) + 1, -1)
-    index[tags] = np.arange(tags.size)
-    points = coords.reshape(-1, 3)
-    faces = []
-    for s in surfaces:
-        types, _, nodes = gmsh.model.mesh.getElements(2, s)
-        for element_type, n in zip(types, nodes):
-            per = gmsh.model.mesh.getElementProperties(element_type)[3]
-            faces.append(index[np.asarray(n, dtype=np.int64).reshape(-1, per)[:, :3]])
-    mesh = trimesh.Trimesh(points, np.concatenate(faces), process=True)
-    mesh.fix_normals()
-    return abs(float(mesh.volume))
-
-
-def build_hull_glider_mesh(
-    path: str | os.PathLike[str],
-    glider: HullGlider,
-    *,
-    fluid: FluidDomain | None = None,
-    sizing: str | MeshSizing = "coarse",
-) -> object:
-    """Mesh a :class:`HullGlider`, in vacuo or in a spherical fluid with its PML.
-
-    The groups and the element sizes are those of
-    :func:`geometry.glider_mesh.build_glider_mesh` (the sizes from
-    :attr:`HullGlider.section`); each structural part's tetrahedra are checked against
-    its faceted solid's volume (:data:`VOLUME_TOLERANCE`).
-
-    Parameters
-    ----------
-    path : path-like
-        Output ``.msh`` (MSH 4.1, written atomically).
-    glider : HullGlider
-        The hull and its section.
-    fluid : FluidDomain, optional
-        A fluid domain and its PML around the glider: a sphere, or a box with a Cartesian
-        layer (``shape="box"``, the air sweeps' upper bands).
-    sizing : str or MeshSizing, optional
-        A preset name or explicit sizing (default ``coarse``).
-
-    Returns
-    -------
-    geometry.glider_mesh.MeshReport
-        With ``extra["solid_volumes_m3"]`` and ``extra["mesh_volumes_m3"]``: each part's
-        faceted solid's volume and its tetrahedra's.
-    """
-    from .glider_mesh import (
-        MeshReport,
-        classify_surfaces,
-        count_vertices,
-        glider_element_sizes,
-        mesh_glider,
-    )
-    from .hull_fluid import check_volume
-
-    if not isinstance(glider, HullGlider):
-        raise ValueError(f"glider of type {type(glider).__name__} is not allowed: must be a "
-                         "geometry.HullGlider")
-    if fluid is not None and not isinstance(fluid, FluidDomain):
-        raise ValueError(f"fluid of type {type(fluid).__name__} is not allowed: must be a "
-                         "geometry.FluidDomain")
-    sizing = sizing_preset(sizing)
-    sizes = glider_element_sizes(glider.section, sizing, fluid=fluid)
-    start = time.perf_counter()
-    with gmsh_session("hull-glider"):
-        vols = add_hull_glider_volumes(glider, fluid, outside=fluid is None)
-        _remember_parts(glider, vols)
-        solids = {name: part.volume for name, part in _PARTS[glider].items()}
-        surfaces = classify_surfaces(glider.section, vols, fluid is not None, _wet_sides,
-                                     whole_wing_front=bool(glider.wing_bodies))
-        outside = vols.pop("outside", [])
-        if outside:
-            gmsh.model.occ.remove([(3, t) for t in outside], recursive=True)
-            gmsh.model.occ.synchronize()
-        elements, nodes, out, straightened = mesh_glider(path, glider.section, sizing, sizes,
-                                                         vols, surfaces)
-        meshed = {name: filled_volume(vols[name]) for name in solids}
-        envelope = glider.hull_volume + solids[names.WING]
-        check_volume(names.WET_SURFACE, _enclosed_volume(surfaces[names.WET_SURFACE]),
-                     envelope, ENVELOPE_TOLERANCE, "use a smaller facet_size")
-    seconds = time.perf_counter() - start
-    sphere = box = None
-    if fluid is not None and fluid.shape == "box":
-        box = fluid.box(*glider.bounding_box)
-    elif fluid is not None:
-        sphere = fluid.sphere(*glider.bounding_box)
-    vertices = nodes if sizing.element_order == 1 else count_vertices(out)
-    report = MeshReport(out, elements, nodes, vertices, seconds, sizes, sphere, box,
-                        {"straightened": straightened, "solid_volumes_m3": solids,
-                         "mesh_volumes_m3": meshed})
-    logger.info("hull glider mesh %s: %d tetrahedra, %d nodes, %.1f s", out,
-                report.total_elements, nodes, seconds)
-    return report

@@ -18,7 +18,8 @@ import trimesh
 
 from geometry import GliderGeometry, names, part_geometry
 from geometry.hull import HullError, revolved_hull
-from geometry.hull_glider import HullGlider, build_hull_glider_mesh
+from geometry.hull_glider import HullGlider
+from geometry.hull_glider_mesh import build_hull_glider_mesh
 from hull_cases import L_MM, R_MM, capsule, write_step
 from vibroacoustic.mesh import load_mesh
 

@@ -9,7 +9,7 @@ Its groups are ``hull``, ``wet_surface`` and, in a fluid, ``fluid``, ``pml``,
 ``fluid_pml_interface`` and ``pml_outer`` (a hollow surface hull also ``hull_cavity``).
 With ``section = true`` the glider's section is placed in the hull
 (:class:`geometry.hull_glider.HullGlider`, ``mesh_size`` its facet size) and the mesh is the
-glider's (:func:`geometry.hull_glider.build_hull_glider_mesh`, ``sizing`` its preset): the
+glider's (:func:`geometry.hull_glider_mesh.build_hull_glider_mesh`, ``sizing`` its preset): the
 groups of :mod:`geometry.names`, ``power_module`` to ``wing``, ``drive`` and ``wing_front``.
 
 The mesh is rebuilt only when its inputs change: ``<mesh.file>.build.json`` records a
@@ -68,7 +68,8 @@ def _build(case: Case, spec: MeshBuildSpec) -> dict[str, Any]:
         options.update(fluid=domain, sizing=spec.sizing)
     try:
         if spec.section:
-            from geometry.hull_glider import HullGlider, build_hull_glider_mesh
+            from geometry.hull_glider import HullGlider
+            from geometry.hull_glider_mesh import build_hull_glider_mesh
 
             glider = HullGlider(str(spec.hull), units=spec.units, facet_size=spec.mesh_size)
             build_hull_glider_mesh(case.mesh_file, glider, fluid=domain, sizing=spec.sizing)
