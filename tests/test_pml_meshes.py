@@ -15,9 +15,14 @@ Bayliss-Turkel termination in the stretched coordinate. Exact powers: the outgoi
   (:func:`geometry.spheres.build_unstructured_sphere_mesh`, edge 0.03 m, 0.02 m on the wet
   sphere, 35.7 k unknowns), curved or straight-sided: slow, see its test.
 
-The power of the dipole and quadrupole amplifies near-field error by ``~2/(ka)^3`` and
-``(ka)^-5`` (DESIGN.md): 3e4 for the dipole at 100 Hz in water, which is why its tolerance
-there is wider; the same layered mesh curved gives -0.103 dB there (mesh resolution).
+Two powers are checked. The radiated power is the outgoing-wave power on the fluid/PML
+interface sphere (:class:`~vibroacoustic.post.OutgoingWavePower`): the flux of the
+outgoing part of the field alone, whatever the truncation sends back. The wet-surface
+power ``1/2 Re oint p conj(v_n) dS`` also holds the interference of the outgoing wave
+with that reflection, and for the dipole and quadrupole it amplifies near-field error by
+``~2/(ka)^3`` and ``(ka)^-5`` (DESIGN.md): 3e4 for the dipole at 100 Hz in water, which is
+why its tolerance there is wider (the same layered mesh curved gives -0.103 dB there). The
+wet-surface pressure itself (its rms level) is held to 0.05 dB.
 """
 
 from __future__ import annotations
@@ -25,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from exact.spheres import radiating_sphere_power
+from exact.spheres import radiating_sphere_power, radiating_sphere_pressure
 from geometry import names
 from geometry.spheres import (
     FLUID_INNER,
@@ -37,7 +42,7 @@ from meshes import straighten
 from vibroacoustic.materials import AIR, WATER
 from vibroacoustic.mesh.loader import load_mesh
 from vibroacoustic.physics.acoustics import PMLProfile
-from vibroacoustic.post import prescribed_velocity_power
+from vibroacoustic.post import OutgoingWavePower, prescribed_velocity_power
 from vibroacoustic.solve.direct import factorize
 from vibroacoustic.system import AcousticModel
 
@@ -63,11 +68,27 @@ def _model(mesh, fluid):
                          pml_outer=names.PML_OUTER)
 
 
+def _surface_pressure_db(model, p, n, omega):
+    """``10 log10(oint |p|^2 / oint |p_exact|^2)`` on the wet sphere (the closed form at ``r
+    = a`` in each quadrature point's direction)."""
+    fb = model.facet_basis(names.WET_SURFACE)
+    x = np.asarray(fb.global_coordinates())
+    theta = np.arccos(np.clip(x[2] / np.linalg.norm(x, axis=0), -1.0, 1.0))
+    exact = radiating_sphere_pressure(A, theta, n=n, radius=A, omega=omega,
+                                      density=model.fluid.density,
+                                      sound_speed=model.fluid.sound_speed)
+    weights = np.asarray(fb.dx)
+    return 10 * np.log10(np.sum(weights * abs(np.asarray(fb.interpolate(p))) ** 2)
+                         / np.sum(weights * abs(exact) ** 2))
+
+
 def _errors_db(model, modes, frequency_hz):
-    """dB error of the power of each mode in ``modes``, one factorisation."""
+    """Per mode in ``modes``, the dB errors ``(wet-surface power, outgoing-wave power,
+    wet-surface pressure)`` against the closed forms; one factorisation."""
     omega = 2 * np.pi * frequency_hz
     d = model.dofs
     lu = factorize(model.operator()(omega)[d][:, d])
+    outgoing = OutgoingWavePower(model, names.FLUID_PML_INTERFACE, degree=10)
     out = {}
     for n in modes:
         vn = _velocity(n)
@@ -77,7 +98,8 @@ def _errors_db(model, modes, frequency_hz):
         w_ex = radiating_sphere_power(n=n, radius=A, omega=omega, density=model.fluid.density,
                                       sound_speed=model.fluid.sound_speed)
         assert w_fe > 0, f"negative power {w_fe:.3g} W (n={n}, {frequency_hz} Hz)"
-        out[n] = 10 * np.log10(w_fe / w_ex)
+        out[n] = (10 * np.log10(w_fe / w_ex), 10 * np.log10(outgoing.power(p, omega) / w_ex),
+                  _surface_pressure_db(model, p, n, omega))
     return out
 
 
@@ -103,12 +125,16 @@ STRAIGHT_LAYERED = [
 
 @pytest.mark.parametrize("medium, frequency_hz, tolerances", STRAIGHT_LAYERED)
 def test_straight_sided_layers(straight_layered, medium, frequency_hz, tolerances):
-    """Power of each mode n within tol of the closed form on a straight-sided PML (0.05 dB;
-    0.2 dB for the dipole at 100 Hz in water, where the curved version of the same mesh
-    gives -0.103 dB: its resolution, not the layer's shape)."""
+    """Wet-surface power of each mode n within tol of the closed form on a straight-sided
+    PML (0.05 dB; 0.2 dB for the dipole at 100 Hz in water, where the curved version of the
+    same mesh gives -0.103 dB: its resolution, not the layer's shape); the radiated
+    (outgoing-wave) power and the wet-surface pressure within 0.05 dB throughout (measured:
+    at most 0.007 and 0.010 dB)."""
     errors = _errors_db(straight_layered[medium], tolerances, frequency_hz)
     for n, tol in tolerances.items():
-        assert abs(errors[n]) < tol, (n, errors[n])
+        wet, radiated, pressure = errors[n]
+        assert abs(wet) < tol, (n, errors[n])
+        assert abs(radiated) < 0.05 and abs(pressure) < 0.05, (n, errors[n])
 
 
 def test_map_and_termination_see_flat_faces(straight_layered):
@@ -120,26 +146,56 @@ def test_map_and_termination_see_flat_faces(straight_layered):
     assert 8 <= model.pml_stretch.nodes.size <= 24
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("curved", [True, False], ids=["curved", "straight"])
-def test_unstructured_layers(tmp_path, curved):
-    """gmsh's unstructured tetrahedra through the PML (3 elements across it): positive
-    power everywhere and within 0.05 dB of the closed forms for the monopole and for the
-    dipole at 2 kHz in water and 150 Hz .. 2 kHz in air. Measured (curved): n = 0 -0.003 ..
-    +0.047 dB, n = 1 at 2 kHz -0.042 dB, air n = 1 -0.097 / -0.031 / -0.017 / +0.014 dB at
-    100 / 150 / 500 / 2000 Hz. Not met: the dipole in water at 100 / 150 / 500 Hz (-2.4 /
-    -0.92 / -0.071 dB) and the quadrupole at 1 kHz (-0.42 dB): at omega < omega_s the
-    layer compresses the near field (by up to 13x at its outer wall), which three
-    isotropic elements across do not resolve (the 6 layers of the layered mesh do)."""
-    path = tmp_path / "unstructured.msh"
+def _unstructured_models(path, straight_pml=False):
     build_unstructured_sphere_mesh(path, radius=A, fluid_radius=R, pml_thickness=L,
-                                   size=0.03, surface_size=0.02, curved=curved)
+                                   size=0.03, surface_size=0.02)
     mesh = load_mesh(path, normal_from=sphere_normal_from())
-    water, air = _model(mesh, WATER), _model(mesh, AIR)
-    for f in (100.0, 600.0, 2000.0):
-        errors = _errors_db(water, (0, 1), f)
-        assert abs(errors[0]) < 0.05
-        assert errors[1] > -3.0  # positive, and no worse than measured
-    assert abs(_errors_db(water, (1,), 2000.0)[1]) < 0.05
-    for f in (150.0, 500.0, 2000.0):
-        assert abs(_errors_db(air, (1,), f)[1]) < 0.05
+    if straight_pml:
+        mesh = straighten(mesh, [names.PML])
+    return _model(mesh, WATER), _model(mesh, AIR)
+
+
+def test_unstructured_layer_at_low_frequency(tmp_path):
+    """gmsh's unstructured tetrahedra through the PML (three across it), water, at the two
+    hardest points of the table in docs/pml.md: the dipole at 100 Hz and the quadrupole at 1
+    kHz. The radiated (outgoing-wave) power and the wet-surface pressure are within 0.05 dB
+    of the closed forms (measured: -0.003 / -0.008 dB and -0.010 / -0.020 dB), while the
+    wet-surface power is -2.4 and -0.42 dB off: at ``ka`` 0.04 and 0.42 it amplifies what
+    the three elements across the layer reflect (a standing field of ~1e-3 of the
+    pressure) by ``2 / (ka)^3`` and ``(ka)^-5``. The layer is still passive there."""
+    water, _ = _unstructured_models(tmp_path / "unstructured.msh")
+    for n, f in ((1, 100.0), (2, 1000.0)):
+        wet, radiated, pressure = _errors_db(water, (n,), f)[n]
+        assert abs(radiated) < 0.05 and abs(pressure) < 0.05, (n, f, wet, radiated, pressure)
+        assert -3.0 < wet < 0.0, (n, f, wet)
+
+
+# (medium, mode, frequencies): the cases of docs/pml.md.
+UNSTRUCTURED_CASES = [(medium, n, freqs) for medium in ("water", "air") for n, freqs in
+                      ((0, (100.0, 600.0, 2000.0)), (1, (100.0, 150.0, 500.0, 2000.0)),
+                       (2, (1000.0, 2000.0)))]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("straight_pml", [False, True], ids=["curved", "straight-pml"])
+def test_unstructured_layers(tmp_path, straight_pml):
+    """The whole table of docs/pml.md on the unstructured mesh, its boundary faces curved or
+    its PML elements straight-sided: positive wet-surface power everywhere; the radiated
+    (outgoing-wave) power and the wet-surface pressure's level within 0.05 dB of the closed
+    forms (0.06 dB for the pressure, measured at most 0.051 dB: the monopole in air at 600
+    Hz), the wet-surface power within 0.05 dB where ``ka >= 1`` (air from 600 Hz). In air
+    at 2 kHz the 0.03 m elements are 5.7 to the wavelength and the bounds are 0.1 dB
+    (measured there for the monopole: +0.065 dB radiated, +0.068 dB pressure, +0.028 dB
+    wet-surface power; the error falls as the mesh is refined, docs/pml.md)."""
+    water, air = _unstructured_models(tmp_path / "unstructured.msh", straight_pml)
+    models = {"water": water, "air": air}
+    for medium, n, freqs in UNSTRUCTURED_CASES:
+        model = models[medium]
+        for f in freqs:
+            wet, radiated, pressure = _errors_db(model, (n,), f)[n]
+            where = (medium, n, f, wet, radiated, pressure)
+            coarse = medium == "air" and f == 2000.0
+            assert abs(radiated) < (0.1 if coarse else 0.05), where
+            if 2 * np.pi * f / model.fluid.sound_speed * A >= 1.0:
+                assert abs(wet) < 0.05, where
+            assert abs(pressure) < (0.1 if coarse else 0.06), where
