@@ -62,3 +62,33 @@ def test_bad_designs_are_named(mesh):
         design.term_scales({"solid": 2.0})
     with pytest.raises(ValueError, match=r"factors\['rubber'\]=0 is not allowed"):
         design.term_scales({"rubber": 0})
+
+
+def test_coupled_design_operator_is_the_coupled_operator_of_the_material():
+    """Two rubber layers (viscoelastic, mixed) between an aluminium block and water: the
+    coupled design operator equals the coupled operator to rounding, the designable layer's
+    two terms stay terms of their own (not merged with the other layer's of the same
+    coefficients ``g`` and ``1/g``), and a design by a modulus factor equals the coupled
+    operator assembled with the changed rubber (the fluid and coupling untouched)."""
+    from vibroacoustic.materials import WATER
+    from vibroacoustic.system import AcousticModel, CoupledModel
+
+    block = box((1.0, 0.5, 0.5), (16, 2, 2)).with_subdomains(
+        {"solid": lambda x: x[0] < 0.125, "rubber": lambda x: (x[0] > 0.125) & (x[0] < 0.1875),
+         "other": lambda x: (x[0] > 0.1875) & (x[0] < 0.25), "water": lambda x: x[0] > 0.25})
+    block = block.with_boundaries({"wet": lambda x: np.isclose(x[0], 0.25),
+                                   "end": lambda x: np.isclose(x[0], 1.0)},
+                                  boundaries_only=False)
+    structure = StructuralModel(block, {"solid": ALUMINIUM, "rubber": DAMPED_RUBBER,
+                                        "other": DAMPED_RUBBER}, mixed=["rubber", "other"])
+    fluid = AcousticModel(block, WATER, ["water"], absorbing_boundary="end", abc_order=1,
+                          abc_radius=10.0)
+    coupled = CoupledModel(structure, fluid, "wet")
+    design = coupled.design_operator(["rubber"])
+    assert len(design.operator.matrices) == len(coupled.operator().matrices) + 2
+    stiffer = dataclasses.replace(DAMPED_RUBBER, youngs_modulus=0.4e7, loss_factor=0.1)
+    factor = 0.4 * (1 + 0.1j)
+    for omega in OMEGAS[1:]:
+        assert _deviation(design.operator(omega), coupled.operator()(omega)) < ROUNDING
+        assert _deviation(design.at({"rubber": factor})(omega),
+                          coupled.operator({"rubber": stiffer})(omega)) < ROUNDING

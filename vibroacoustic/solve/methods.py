@@ -47,7 +47,7 @@ from .problem import (
     open_store,
 )
 
-__all__ = ["Direct", "MAX_DEFAULT_CHUNKS", "Reduced"]
+__all__ = ["Direct", "MAX_DEFAULT_CHUNKS", "Reduced", "reduced_outputs"]
 
 logger = logging.getLogger(__name__)
 
@@ -302,6 +302,16 @@ def _reduced_outputs(problem: FrequencyProblem, basis: np.ndarray, coords: np.nd
     ``coords`` (m, n_f), or (m, k, n_f) for ``k`` load cases, whose outputs see ``y`` of
     shape (m, k). All outputs of one frequency see the same ``y`` (so a model may share
     work between them)."""
+    return reduced_outputs(problem, basis)(coords, freqs)
+
+
+def reduced_outputs(problem: FrequencyProblem, basis: np.ndarray
+                    ) -> Callable[[np.ndarray, np.ndarray], dict[str, np.ndarray]]:
+    """The outputs of ``problem`` on the basis ``V``, prepared once: a function of the
+    reduced coordinates ``coords`` (m, n_f) or (m, k, n_f) and the frequencies (Hz) that
+    returns every output at every frequency, as :meth:`Reduced.run` does. Many solutions
+    on one basis (the designs of :func:`~vibroacoustic.solve.reduced.design_sweep`) share
+    the preparation (e.g. the basis's rows on the wing)."""
     outputs = problem.outputs
     if isinstance(outputs, Mapping):
         evaluators = {name: _reduced_evaluator(o, basis) for name, o in outputs.items()}
@@ -313,10 +323,13 @@ def _reduced_outputs(problem: FrequencyProblem, basis: np.ndarray, coords: np.nd
         def evaluate(y: np.ndarray, omega: float) -> dict[str, np.ndarray]:
             return problem.evaluate(basis @ y, omega)
 
-    with single_blas_thread():  # small products per frequency (vibroacoustic._threads)
-        rows = [evaluate(coords[..., i], float(angular_frequency(float(f))))
-                for i, f in enumerate(freqs)]
-    return {k: np.stack([r[k] for r in rows]) for k in rows[0]}
+    def at(coords: np.ndarray, freqs: np.ndarray) -> dict[str, np.ndarray]:
+        with single_blas_thread():  # small products per frequency (vibroacoustic._threads)
+            rows = [evaluate(coords[..., i], float(angular_frequency(float(f))))
+                    for i, f in enumerate(freqs)]
+        return {k: np.stack([r[k] for r in rows]) for k in rows[0]}
+
+    return at
 
 
 def _reduced_evaluator(output: Output, basis: np.ndarray

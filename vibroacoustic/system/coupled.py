@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 import scipy.sparse as sp
@@ -40,6 +40,7 @@ from ..physics.coupling import wet_surface_coupling_form
 from ..materials import SolidMaterial
 from .acoustic import AcousticModel, robust_mapping
 from .affine import MINUS_OMEGA_SQUARED, ONE, AffineLoad, AffineOperator, Coefficient
+from .design import DesignOperator
 from .structure import StructuralModel
 
 __all__ = ["COUPLINGS", "CoupledModel"]
@@ -149,25 +150,52 @@ class CoupledModel:
         the caller keeps across calls, holds the fluid's terms embedded in ``[u; p]`` (one
         matrix per coefficient) once, so that the operators of several ``materials``
         share them (with :meth:`AffineOperator.submatrix`'s ``shared``)."""
-        structural = self.structure.operator(materials)
+        return self._embedded(self.structure.operator(materials), fluid_blocks)[0]
+
+    def design_operator(self, designable: Sequence[str],
+                        materials: Mapping[str, SolidMaterial] | None = None,
+                        fluid_blocks: dict[Coefficient, sp.csr_matrix] | None = None
+                        ) -> DesignOperator:
+        """:meth:`operator` with the stiffness of each part in ``designable`` as terms of
+        its own (:meth:`StructuralModel.design_operator
+        <vibroacoustic.system.structure.StructuralModel.design_operator>`), not merged
+        with the other terms of the same coefficient; equal to :meth:`operator` of the
+        same ``materials`` to rounding."""
+        design = self.structure.design_operator(designable, materials)
+        own = set(design.modulus_terms.values()) | set(design.pressure_terms.values())
+        operator, where = self._embedded(design.operator, fluid_blocks, own)
+        return DesignOperator(operator,
+                              {k: where[i] for k, i in design.modulus_terms.items()},
+                              {k: where[i] for k, i in design.pressure_terms.items()})
+
+    def _embedded(self, structural: AffineOperator,
+                  fluid_blocks: dict[Coefficient, sp.csr_matrix] | None,
+                  own: set[int] = frozenset()) -> tuple[AffineOperator, dict[int, int]]:
+        """The structural operator embedded in ``[u; p]`` with the coupling and the
+        fluid's terms; the structural terms of index in ``own`` stay terms of their own.
+        Returns the operator and where each of those terms is in it."""
         kas = sp.csr_matrix(self.coupling.shape) if self.one_way else self.coupling
         mas = -self.acoustic.fluid.density * self.coupling.T.tocsr()
         n_u, n_p = self.n_u, self.acoustic.n_dofs
         zu, zp = sp.csr_matrix((n_u, n_u)), sp.csr_matrix((n_p, n_p))
         zup, zpu = sp.csr_matrix((n_u, n_p)), sp.csr_matrix((n_p, n_u))
-        merged: dict[Coefficient, list] = {}
-        order: list[Coefficient] = []
+        entries: list[tuple[Coefficient, list[sp.spmatrix]]] = []
+        merged: dict[Coefficient, list[sp.spmatrix]] = {}
+        where: dict[int, int] = {}
 
         def add(coef: Coefficient, matrix: sp.spmatrix) -> None:
             if coef not in merged:
                 merged[coef] = []
-                order.append(coef)
+                entries.append((coef, merged[coef]))
             merged[coef].append(matrix)
 
         if ONE not in structural.coefficients:
             add(ONE, sp.bmat([[zu, kas], [zpu, zp]]))
-        for coef, mat in zip(structural.coefficients, structural.matrices):
-            if coef == ONE:
+        for i, (coef, mat) in enumerate(zip(structural.coefficients, structural.matrices)):
+            if i in own:
+                where[i] = len(entries)
+                entries.append((coef, [sp.bmat([[mat, zup], [zpu, zp]]).tocsr()]))
+            elif coef == ONE:
                 add(ONE, sp.bmat([[mat, kas], [zpu, zp]]))
             elif coef == MINUS_OMEGA_SQUARED:
                 add(MINUS_OMEGA_SQUARED, sp.bmat([[mat, zup], [mas, zp]]))
@@ -183,8 +211,8 @@ class CoupledModel:
         for coef, mat in blocks.items():
             add(coef, mat)
         # a term of one matrix is that matrix (a shared fluid block stays shared)
-        return AffineOperator([(c, merged[c][0] if len(merged[c]) == 1
-                                else sum(merged[c][1:], merged[c][0]).tocsr()) for c in order])
+        return AffineOperator([(c, mats[0] if len(mats) == 1 else
+                                sum(mats[1:], mats[0]).tocsr()) for c, mats in entries]), where
 
     def split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(u, p)`` parts of a joint vector."""

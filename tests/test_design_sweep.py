@@ -1,0 +1,185 @@
+"""One reduced basis for many designs (:mod:`vibroacoustic.solve.reduced.designs`).
+
+The system is a fixed-free bar of 600 linear elements (steel, 1 m, 1 cm^2) with two soft
+segments, "rings", whose stiffness is each one affine term; a design scales those two terms
+by complex modulus factors (hardness and loss factor), as
+:class:`~vibroacoustic.system.design.DesignOperator` scales a rubber ring's. The exact
+solution is a direct sparse solve of each design at each frequency: the reduced solution
+must match it at random (design, frequency) samples and where the indicator is worst.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from vibroacoustic.checkpoint import CheckpointStore
+from vibroacoustic.solve.direct import factorize
+from vibroacoustic.solve.reduced import design_sweep
+from vibroacoustic.solve.reduced.designs import design_sweep_fingerprint, training_frequencies
+from vibroacoustic.system.affine import I_OMEGA, MINUS_OMEGA_SQUARED, ONE, AffineOperator
+
+N_ELEMENTS = 600
+FREQ_HZ = np.linspace(50.0, 20_000.0, 400)
+
+
+def _bar() -> tuple[AffineOperator, np.ndarray]:
+    """Fixed at x = 0 (the node removed), a unit force at x = 1 m; elements 100-130 and
+    400-420 are rubber-like (E 1/2000 of steel's), each its own stiffness term."""
+    length, area, young, density = 1.0, 1e-4, 2.1e11, 7850.0
+    h = length / N_ELEMENTS
+    young_e = np.full(N_ELEMENTS, young)
+    rings = [np.arange(100, 130), np.arange(400, 420)]
+    for ring in rings:
+        young_e[ring] = young / 2000
+    n = N_ELEMENTS + 1
+
+    def stiffness(elements):
+        k = sp.lil_matrix((n, n))
+        for e in elements:
+            k[e:e + 2, e:e + 2] += young_e[e] * area / h * np.array([[1, -1], [-1, 1]])
+        return k.tocsr()[1:, 1:]
+
+    mass = sp.lil_matrix((n, n))
+    for e in range(N_ELEMENTS):
+        mass[e:e + 2, e:e + 2] += density * area * h / 6 * np.array([[2, 1], [1, 2]])
+    mass = mass.tocsr()[1:, 1:]
+    rest = np.setdiff1d(np.arange(N_ELEMENTS), np.concatenate(rings))
+    k_rest = stiffness(rest)
+    operator = AffineOperator([(ONE, k_rest), (ONE, stiffness(rings[0])),
+                               (ONE, stiffness(rings[1])), (MINUS_OMEGA_SQUARED, mass),
+                               (I_OMEGA, 1e-6 * k_rest)])
+    rhs = np.zeros(n - 1)
+    rhs[-1] = 1.0
+    return operator, rhs
+
+
+def _designs() -> np.ndarray:
+    """A 3 x 3 grid: each ring's modulus x 0.5 .. 2, loss factors 0.05 .. 0.2."""
+    rows = []
+    for s1 in (0.5, 1.0, 2.0):
+        for s2, eta in ((0.5, 0.05), (1.0, 0.1), (2.0, 0.2)):
+            rows.append([1.0, s1 * (1 + 1j * eta), s2 * (1 + 1j * eta), 1.0, 1.0])
+    return np.array(rows)
+
+
+@pytest.fixture(scope="module")
+def bar_sweep():
+    operator, rhs = _bar()
+    scales = _designs()
+    return operator, rhs, scales, design_sweep(operator, rhs, FREQ_HZ, scales, tol=1e-6,
+                                               n_moments=12, training_count=100)
+
+
+def _direct(operator, rhs, scales, design, index):
+    omega = 2 * np.pi * FREQ_HZ[index]
+    return factorize(operator.with_term_scales(scales[design])(omega)).solve(rhs)
+
+
+def test_reduced_solution_equals_direct_solves(bar_sweep):
+    """Tip displacement within 1e-4 relative (1e-3 dB) of direct solves at 12 random
+    samples and at each design's worst indicator, over all 400 output frequencies (the
+    training set has 100)."""
+    operator, rhs, scales, result = bar_sweep
+    assert result.converged and result.metadata["factorizations"] < scales.shape[0] * 3
+    rng = np.random.default_rng(1)
+    samples = [(int(rng.integers(scales.shape[0])), int(rng.integers(FREQ_HZ.size)))
+               for _ in range(12)]
+    worst = []
+    for d in range(scales.shape[0]):
+        _, indicator = result.solve(d)
+        worst.append((d, int(np.argmax(indicator))))
+    basis = result.basis
+    for d, i in samples + worst:
+        coords, indicator = result.solve(d, [i])
+        tip = (basis[-1] @ coords)[0]
+        exact = _direct(operator, rhs, scales, d, i)[-1]
+        assert abs(tip - exact) <= 1e-4 * abs(exact), (d, FREQ_HZ[i], indicator)
+
+
+def test_one_basis_serves_designs_never_expanded(bar_sweep):
+    """Most designs get no factorisation of their own: the expansion samples are fewer
+    than the designs times the single-design count, and a design that no sample used is
+    still solved to the tolerance's accuracy (relative error below 1e-4 at its worst
+    indicator)."""
+    operator, rhs, scales, result = bar_sweep
+    used = {d for d, _ in result.expansion}
+    spare = [d for d in range(scales.shape[0]) if d not in used]
+    assert spare, result.expansion
+    d = spare[0]
+    coords, indicator = result.solve(d)
+    i = int(np.argmax(indicator))
+    exact = _direct(operator, rhs, scales, d, i)[-1]
+    assert abs((result.basis[-1] @ coords[:, i]) - exact) <= 1e-4 * abs(exact)
+
+
+def test_the_greedy_picks_a_design_that_differs():
+    """With a design far from the others (ring 1 x 100 stiffer) the greedy expands at it:
+    the reference design's basis alone does not describe it (its indicator is above
+    tol after the first sample)."""
+    operator, rhs = _bar()
+    scales = np.ones((3, 5), dtype=complex)
+    scales[:, 1] = [1.0, 1.0 + 0.1j, 100.0]
+    result = design_sweep(operator, rhs, FREQ_HZ, scales, tol=1e-6, n_moments=12,
+                          training_count=60)
+    assert result.converged
+    assert 2 in {d for d, _ in result.expansion}
+    assert result.history[0] > 1e-6
+
+
+class _Killed(Exception):
+    pass
+
+
+def test_resume_gives_the_same_numbers(tmp_path):
+    """Killed after its second expansion sample (the progress callback raises once the
+    state is written) and started again: it resumes there and ends with the expansion
+    samples and coordinates of an uninterrupted sweep, to the last bit; started again after
+    it finished, it factorises nothing."""
+    operator, rhs = _bar()
+    scales = _designs()[:4]
+    options = dict(tol=1e-6, n_moments=8, training_count=50)
+    whole = design_sweep(operator, rhs, FREQ_HZ, scales, **options)
+    assert whole.metadata["factorizations"] >= 3
+
+    def kill_after_two(message):
+        if message.startswith("expansion sample 2 "):
+            raise _Killed(message)
+
+    folder = tmp_path / "state"
+    with pytest.raises(_Killed):
+        design_sweep(operator, rhs, FREQ_HZ, scales, checkpoint=folder,
+                     progress=kill_after_two, **options)
+    resumed = design_sweep(operator, rhs, FREQ_HZ, scales, checkpoint=folder, **options)
+    assert resumed.metadata["resumed_from_point"] == 2
+    assert resumed.expansion == whole.expansion
+    for d in range(scales.shape[0]):
+        np.testing.assert_array_equal(resumed.solve(d)[0], whole.solve(d)[0])
+    again = design_sweep(operator, rhs, FREQ_HZ, scales, checkpoint=folder, **options)
+    assert again.metadata["resumed_from_point"] == whole.metadata["factorizations"]
+    assert again.metadata["factor_time_s"] == resumed.metadata["factor_time_s"]
+    fp = design_sweep_fingerprint(operator, rhs, FREQ_HZ, scales, **options)
+    with pytest.raises(ValueError, match="fingerprint"):
+        design_sweep(operator, rhs, FREQ_HZ, scales, checkpoint=CheckpointStore(
+            tmp_path / "other", fp), **{**options, "tol": 1e-5})
+
+
+@pytest.mark.parametrize("scales, message", [
+    (np.ones((2, 4)), r"shape \(2, 4\).*\(designs, 5\)"),
+    (np.ones(5), r"shape \(5,\)"),
+    (np.array([[1, 1, 0, 1, 1]]), r"term_scales\[0, 2\]=0j"),
+    (np.array([[1, 1, np.nan, 1, 1]]), r"term_scales\[0, 2\]"),
+])
+def test_bad_term_scales_are_refused_by_name(scales, message):
+    operator, rhs = _bar()
+    with pytest.raises(ValueError, match=message):
+        design_sweep(operator, rhs, FREQ_HZ, scales)
+
+
+def test_training_frequencies():
+    assert training_frequencies(5, 3).tolist() == [0, 1, 2]
+    got = training_frequencies(4, 10)
+    assert got[0] == 0 and got[-1] == 9 and got.size == 4
+    with pytest.raises(ValueError, match="training_count=1"):
+        training_frequencies(1, 10)

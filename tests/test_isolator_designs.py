@@ -1,0 +1,114 @@
+"""Ring designs from one reduced model per configuration (:mod:`vibroacoustic.models.designs`).
+
+The exact answer of a design is the glider's operator assembled with that design's rubber
+(:meth:`StructuralModel.operator <vibroacoustic.system.structure.StructuralModel.operator>`
+with the ring's Young's modulus ``E(H)`` of Eq. 17 and its loss factor) and solved directly:
+the design sweep, which only rescales the rings' terms of one projection, must give the
+same wing acceleration (to 0.01 dB, the reduced sweep's usual accuracy at ``tol = 1e-3``)
+at designs and frequencies it never expanded at.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from vibroacoustic.materials import shore_a_youngs_modulus
+from vibroacoustic.models.glider import GliderSweep
+from vibroacoustic.models.designs import RingDesign, design_grid, modulus_factor, sweep_designs
+from vibroacoustic.solve.direct import factorize
+
+FREQ_HZ = np.linspace(20.0, 700.0, 24)
+DESIGNS = [RingDesign((40.0, 40.0)), RingDesign((60.0, 85.0), (0.1, 0.0)),
+           RingDesign((90.0, 50.0)), RingDesign((90.0, 60.0))]
+
+
+@pytest.fixture(scope="module")
+def vacuum():
+    return GliderSweep(("none", "two_stage"), medium="vacuum", drives=("x",))
+
+
+@pytest.fixture(scope="module")
+def study(vacuum):
+    return sweep_designs(vacuum, DESIGNS, FREQ_HZ, progress=False, n_moments=12)
+
+
+def _direct_accel(sweep, configuration, design, frequency_hz):
+    materials = dict(sweep.materials[configuration])
+    for i, ring in enumerate(("ring1", "ring2")):
+        if materials[ring] is sweep.materials["none"][ring]:
+            continue  # aluminium in this configuration: not designed
+        materials[ring] = dataclasses.replace(
+            materials[ring], youngs_modulus=shore_a_youngs_modulus(design.hardness[i]),
+            loss_factor=design.loss_factor[i])
+    operator = sweep.structure.operator(materials).submatrix(sweep.active, sweep.active)
+    problem = sweep.problem(configuration)
+    omega = 2 * np.pi * frequency_hz
+    x = factorize(operator(omega)).solve(problem.constant_load)
+    return np.asarray(problem.evaluate(x, omega)["accel"])
+
+
+@pytest.mark.parametrize("design, index", [(1, 14), (2, 21)])
+def test_designs_equal_direct_solves_of_their_material(vacuum, study, design, index):
+    got = study.accel["two_stage"][design, index]
+    exact = _direct_accel(vacuum, "two_stage", DESIGNS[design], FREQ_HZ[index])
+    assert np.max(np.abs(20 * np.log10(got / exact))) < 0.01, (got, exact)
+
+
+@pytest.mark.slow
+def test_single_stage_designs_differ_only_in_ring_one():
+    """Ring 2 is aluminium in single_stage: the designs (90, 50) and (90, 60) are one design
+    there (solved once), and two designs in two_stage; a single-stage design equals the
+    direct solve of its material."""
+    sweep = GliderSweep(medium="vacuum", drives=("x",))
+    both = sweep_designs(sweep, DESIGNS, FREQ_HZ, progress=False, n_moments=12)
+    assert both.metadata["design_sweeps"]["single_stage"]["distinct_designs"] == 3
+    assert both.metadata["design_sweeps"]["two_stage"]["distinct_designs"] == 4
+    np.testing.assert_array_equal(both.accel["single_stage"][2], both.accel["single_stage"][3])
+    assert not np.allclose(both.accel["two_stage"][2], both.accel["two_stage"][3])
+    exact = _direct_accel(sweep, "single_stage", DESIGNS[3], FREQ_HZ[17])
+    assert np.max(np.abs(20 * np.log10(both.accel["single_stage"][3, 17] / exact))) < 0.01
+
+
+def test_insertion_losses_and_the_best_designs(study):
+    """The band insertion loss is the energy ratio over the sweep, and the best designs are
+    ordered by it; the softest rings isolate best at these frequencies (above the
+    isolators' resonances)."""
+    il = study.band_insertion_loss_db("two_stage")
+    assert il.shape == (len(DESIGNS), 1)
+    by_hand = 10 * np.log10(np.sum(study.accel["two_stage"][0] ** 2, axis=0)
+                            / np.sum(study.reference_accel ** 2, axis=0))
+    np.testing.assert_allclose(il[0], by_hand, rtol=1e-12)
+    ranked = study.best("two_stage", drive="x", count=4)
+    assert [loss for _, loss in ranked] == sorted(loss for _, loss in ranked)
+    assert study.insertion_loss_db("two_stage").shape == (len(DESIGNS), FREQ_HZ.size, 1)
+    assert study.metadata["design_sweeps"]["two_stage"]["max_indicator_all_frequencies"] < 1e-2
+
+
+def test_modulus_factor_and_grid():
+    from vibroacoustic.materials import DAMPED_RUBBER
+    s = modulus_factor(60.0, 0.1, DAMPED_RUBBER)
+    assert s == pytest.approx(shore_a_youngs_modulus(60.0) / DAMPED_RUBBER.youngs_modulus
+                              * (1 + 0.1j))
+    grid = design_grid([40, 60], [50, 70, 90], loss_factors=(0.0, 0.2))
+    assert len(grid) == 12 and grid[0].hardness == (40.0, 50.0)
+    assert grid[-1].loss_factor == (0.2, 0.2)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(hardness=(20.0, 60.0)), r"hardness\[0\]=20.0 is not allowed"),
+    (dict(hardness=(60.0,)), r"hardness=\(60.0,\) is not allowed"),
+    (dict(hardness=(60.0, 60.0), loss_factor=(0.0, -0.1)), r"loss_factor\[1\]=-0.1"),
+])
+def test_bad_designs_are_refused_by_name(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        RingDesign(**kwargs)
+
+
+def test_bad_study_requests_are_refused(vacuum):
+    with pytest.raises(ValueError, match="configurations=\\['none'\\] is not allowed"):
+        sweep_designs(vacuum, DESIGNS, FREQ_HZ, configurations=["none"])
+    with pytest.raises(ValueError, match="non-empty sequence of RingDesign"):
+        sweep_designs(vacuum, [], FREQ_HZ)

@@ -1,0 +1,320 @@
+r"""Isolator designs: the glider's response for many ring hardnesses and loss factors from one
+reduced model per isolation configuration.
+
+A design (:class:`RingDesign`) gives each rubber ring a Shore A hardness ``H`` and a loss
+factor ``eta``. Against the sweep's rubber (Young's modulus ``E_ref``, loss factor
+``eta_ref``, its viscoelastic shape ``g(omega)`` and Poisson's ratio kept) that is the modulus
+factor
+
+.. math:: s = \frac{E(H)}{E_\mathrm{ref}}\,\frac{1 + i\eta}{1 + i\eta_\mathrm{ref}},
+
+with ``E(H)`` the Kunz-Studer relation (Eq. 17,
+:func:`~vibroacoustic.materials.shore_a_youngs_modulus`). A ring's stiffness terms scale by
+``s`` and ``1 / s`` (:class:`~vibroacoustic.system.design.DesignOperator`), so every design
+of a configuration shares its matrices, and one reduced basis, grown by a greedy over
+(design, frequency) samples (:func:`~vibroacoustic.solve.reduced.design_sweep`), serves all
+of them. ``single_stage`` has one rubber ring: designs that differ only in ring 2 are one
+design there and are solved once.
+
+:func:`sweep_designs` returns the wing acceleration (and, in a fluid, the radiated power)
+of every design, configuration, drive and frequency, with the unisolated glider
+(``none``, one reduced sweep) as the reference of the insertion losses
+(:class:`DesignStudy`).
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..checkpoint import CheckpointStore
+from ..conventions import insertion_loss_db
+from ..materials import SHORE_A_RANGE, SolidMaterial, shore_a_youngs_modulus
+from ..solve.methods import reduced_outputs
+from ..solve.reduced import design_sweep, design_sweep_fingerprint
+from ..system.design import DesignOperator
+from .isolation import ISOLATION_CONFIGURATIONS, REFERENCE_CONFIGURATION
+
+if TYPE_CHECKING:
+    from .glider import GliderSweep
+
+__all__ = ["DesignStudy", "RingDesign", "design_grid", "modulus_factor", "sweep_designs"]
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class RingDesign:
+    """Shore A hardness and loss factor of ring 1 and ring 2.
+
+    Parameters
+    ----------
+    hardness : (float, float)
+        Shore A of ring 1 and ring 2, in :data:`~vibroacoustic.materials.SHORE_A_RANGE`.
+    loss_factor : (float, float), optional
+        Structural loss factor of each ring, on top of the rubber's viscoelastic model
+        (default 0, 0: the sweep's rubber as it is).
+    """
+
+    hardness: tuple[float, float]
+    loss_factor: tuple[float, float] = (0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        for name, value in (("hardness", self.hardness), ("loss_factor", self.loss_factor)):
+            if not (isinstance(value, Sequence) and len(value) == 2):
+                raise ValueError(f"{name}={value!r} is not allowed: give two numbers (ring 1, "
+                                 "ring 2)")
+        lo, hi = SHORE_A_RANGE
+        for i, h in enumerate(self.hardness):
+            if isinstance(h, bool) or not isinstance(h, (int, float)) or not lo <= h <= hi:
+                raise ValueError(f"hardness[{i}]={h!r} is not allowed: Shore A must be in "
+                                 f"[{lo:g}, {hi:g}] (Eq. 17)")
+        for i, eta in enumerate(self.loss_factor):
+            if isinstance(eta, bool) or not isinstance(eta, (int, float)) \
+                    or not np.isfinite(eta) or eta < 0:
+                raise ValueError(f"loss_factor[{i}]={eta!r} is not allowed: must be a finite "
+                                 "number >= 0")
+        object.__setattr__(self, "hardness", tuple(float(h) for h in self.hardness))
+        object.__setattr__(self, "loss_factor", tuple(float(e) for e in self.loss_factor))
+
+    @property
+    def label(self) -> str:
+        """E.g. ``HS 60/70, eta 0/0.1``."""
+        h, e = self.hardness, self.loss_factor
+        return f"HS {h[0]:g}/{h[1]:g}, eta {e[0]:g}/{e[1]:g}"
+
+
+def design_grid(hardness1: Sequence[float], hardness2: Sequence[float] | None = None,
+                loss_factors: Sequence[float] = (0.0,)) -> list[RingDesign]:
+    """Every combination of ring 1's and ring 2's hardness (``hardness2`` default the same
+    list) and one loss factor for both rings, ring 2 varying fastest."""
+    second = hardness1 if hardness2 is None else hardness2
+    if not len(hardness1) or not len(second) or not len(loss_factors):
+        raise ValueError("hardness1, hardness2 and loss_factors must each hold at least one "
+                         "value")
+    return [RingDesign((h1, h2), (eta, eta))
+            for eta, h1, h2 in itertools.product(loss_factors, hardness1, second)]
+
+
+def modulus_factor(hardness: float, loss_factor: float, reference: SolidMaterial) -> complex:
+    """``s = E(H) / E_ref * (1 + i eta) / (1 + i eta_ref)`` (module docstring)."""
+    return complex(shore_a_youngs_modulus(hardness) / reference.youngs_modulus
+                   * (1 + 1j * loss_factor) / (1 + 1j * reference.loss_factor))
+
+
+@dataclass
+class DesignStudy:
+    """What :func:`sweep_designs` returns.
+
+    Attributes
+    ----------
+    designs : list of RingDesign
+    freq_hz : ndarray, shape (n_f,)
+    drives : tuple of str
+    medium : str
+    accel : dict
+        Configuration to the wing acceleration, m/s^2, shape ``(n_d, n_f, k)``.
+    power : dict
+        Configuration to the radiated power, W, ``(n_d, n_f, k)`` (empty in vacuo).
+    reference_accel, reference_power : ndarray, shape (n_f, k)
+        The unisolated glider's (``reference_power`` ``None`` in vacuo).
+    indicator : dict
+        Configuration to each design's largest indicator over all frequencies, ``(n_d,)``.
+    metadata : dict
+    """
+
+    designs: list[RingDesign]
+    freq_hz: np.ndarray
+    drives: tuple[str, ...]
+    medium: str
+    accel: dict[str, np.ndarray]
+    power: dict[str, np.ndarray]
+    reference_accel: np.ndarray
+    reference_power: np.ndarray | None
+    indicator: dict[str, np.ndarray]
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+    def _values(self, configuration: str, quantity: str) -> tuple[np.ndarray, np.ndarray]:
+        if configuration not in self.accel:
+            raise ValueError(f"configuration={configuration!r} is not in this study: it has "
+                             f"{sorted(self.accel)}")
+        if quantity == "acceleration":
+            return self.accel[configuration], self.reference_accel
+        if quantity == "power":
+            if self.reference_power is None:
+                raise ValueError(f"quantity='power' is not allowed in medium={self.medium!r}: "
+                                 "nothing radiates in vacuo")
+            return np.sqrt(self.power[configuration]), np.sqrt(self.reference_power)
+        raise ValueError(f"quantity={quantity!r} is not allowed: 'acceleration' or 'power'")
+
+    def insertion_loss_db(self, configuration: str, quantity: str = "acceleration"
+                          ) -> np.ndarray:
+        """Eq. (24) per design, frequency and drive, ``(n_d, n_f, k)``, dB (negative: the
+        isolation helps); on the power, ``10 lg(W / W_ref)``."""
+        values, reference = self._values(configuration, quantity)
+        return np.asarray(insertion_loss_db(values, reference[None]))
+
+    def band_insertion_loss_db(self, configuration: str, quantity: str = "acceleration",
+                               f_lo: float | None = None, f_hi: float | None = None
+                               ) -> np.ndarray:
+        """The insertion loss of the band ``[f_lo, f_hi]`` (default the whole sweep),
+        ``10 lg(sum |x|^2 / sum |x_ref|^2)`` over its frequencies, per design and drive,
+        ``(n_d, k)``, dB."""
+        values, reference = self._values(configuration, quantity)
+        lo = self.freq_hz.min() if f_lo is None else f_lo
+        hi = self.freq_hz.max() if f_hi is None else f_hi
+        inside = (self.freq_hz >= lo) & (self.freq_hz <= hi)
+        if not inside.any():
+            raise ValueError(f"f_lo={f_lo!r}, f_hi={f_hi!r}: no frequency of the study "
+                             f"({self.freq_hz.min():g}-{self.freq_hz.max():g} Hz) in that band")
+        energy = np.sum(np.abs(values[:, inside]) ** 2, axis=1)
+        return 10 * np.log10(energy / np.sum(np.abs(reference[inside]) ** 2, axis=0))
+
+    def best(self, configuration: str, drive: str | None = None,
+             quantity: str = "acceleration", count: int = 5) -> list[tuple[RingDesign, float]]:
+        """The ``count`` designs with the lowest band insertion loss (whole sweep) for one
+        drive (default the first), best first."""
+        k = 0 if drive is None else self._drive(drive)
+        loss = self.band_insertion_loss_db(configuration, quantity)[:, k]
+        order = np.argsort(loss, kind="stable")[:count]
+        return [(self.designs[int(i)], float(loss[i])) for i in order]
+
+    def _drive(self, drive: str) -> int:
+        if drive not in self.drives:
+            raise ValueError(f"drive={drive!r} is not in this study: it has {list(self.drives)}")
+        return self.drives.index(drive)
+
+
+def _design_operator(sweep: GliderSweep, configuration: str,
+                     designable: Sequence[str]) -> DesignOperator:
+    """The configuration's operator on the sweep's active unknowns with the rings' terms
+    apart."""
+    materials = sweep.materials[configuration]
+    full = (sweep.structure.design_operator(designable, materials) if sweep.coupled is None
+            else sweep.coupled.design_operator(designable, materials))
+    return DesignOperator(full.operator.submatrix(sweep.active, sweep.active),
+                          full.modulus_terms, full.pressure_terms)
+
+
+def sweep_designs(sweep: GliderSweep, designs: Sequence[RingDesign],
+                  frequencies_hz: Sequence[float] | np.ndarray, *,
+                  configurations: Sequence[str] | None = None, tol: float = 1e-3,
+                  n_moments: int = 20, max_points: int = 32, training_count: int = 200,
+                  sensitivities: bool = True, checkpoint_dir: str | Path | None = None,
+                  progress: bool = True) -> DesignStudy:
+    """Every design's response in the isolated configurations of ``sweep``.
+
+    Parameters
+    ----------
+    sweep : GliderSweep
+        The glider, medium and drives; it must hold ``none`` (the reference) and the
+        isolated configurations asked for.
+    designs : sequence of RingDesign
+    frequencies_hz : sequence of float
+    configurations : sequence of str, optional
+        Isolated configurations (default those of ``sweep`` besides ``none``).
+    tol, n_moments, max_points, training_count :
+        Of :func:`~vibroacoustic.solve.reduced.design_sweep` (and ``tol`` of the reference
+        sweep).
+    sensitivities : bool, optional
+        Add each expansion sample's sensitivities to the rings' moduli to the basis
+        (``term_exponents`` of :func:`~vibroacoustic.solve.reduced.design_sweep`; default
+        True).
+    checkpoint_dir : path-like, optional
+        One sub-folder per configuration's design sweep
+        (``design-<medium>-<configuration>-<16 hex digits>``) and the reference sweep's
+        (:meth:`GliderSweep.run`): a run killed and started again continues.
+    progress : bool, optional
+        Log each expansion sample.
+
+    Returns
+    -------
+    DesignStudy
+    """
+    start = time.perf_counter()
+    chosen = [c for c in sweep.configurations if c != REFERENCE_CONFIGURATION] \
+        if configurations is None else list(configurations)
+    for c in [REFERENCE_CONFIGURATION, *chosen]:
+        if c not in sweep.configurations:
+            raise ValueError(f"configuration {c!r} is not in the sweep: it has "
+                             f"{list(sweep.configurations)}")
+    if not chosen or REFERENCE_CONFIGURATION in chosen:
+        raise ValueError(f"configurations={configurations!r} is not allowed: name one or more "
+                         f"isolated configurations (not {REFERENCE_CONFIGURATION!r})")
+    designs = list(designs)
+    if not designs or not all(isinstance(d, RingDesign) for d in designs):
+        raise ValueError("designs must be a non-empty sequence of RingDesign")
+    reference = sweep.run(frequencies_hz, progress=progress,
+                          configurations=[REFERENCE_CONFIGURATION], method="reduced", tol=tol,
+                          checkpoint_dir=checkpoint_dir)
+    freqs = reference.freq_hz
+    accel: dict[str, np.ndarray] = {}
+    power: dict[str, np.ndarray] = {}
+    indicator: dict[str, np.ndarray] = {}
+    runs: dict[str, Any] = {}
+    for configuration in chosen:
+        rings = ISOLATION_CONFIGURATIONS[configuration]
+        operator = _design_operator(sweep, configuration, rings)
+        rubber = {ring: sweep.materials[configuration][ring] for ring in rings}
+        ring_index = {ring: i for i, ring in enumerate(ISOLATION_CONFIGURATIONS["two_stage"])}
+        scales = np.array([operator.term_scales({
+            ring: modulus_factor(d.hardness[ring_index[ring]], d.loss_factor[ring_index[ring]],
+                                 rubber[ring]) for ring in rings}) for d in designs])
+        exponents = np.zeros((len(rings), len(operator.operator.matrices)))
+        for j, ring in enumerate(rings):
+            exponents[j, operator.modulus_terms[ring]] = 1.0
+            if ring in operator.pressure_terms:
+                exponents[j, operator.pressure_terms[ring]] = -1.0
+        unique, which = np.unique(scales, axis=0, return_inverse=True)
+        which = np.asarray(which).reshape(-1)
+        problem = sweep.problem(configuration)
+        rhs = problem.constant_load
+        options = dict(tol=tol, n_moments=n_moments, max_points=max_points,
+                       training_count=training_count, output_rows=problem.output_rows(),
+                       term_exponents=exponents if sensitivities else None)
+        store = None
+        if checkpoint_dir is not None:
+            fp = design_sweep_fingerprint(operator.operator, rhs, freqs, unique, **options)
+            store = CheckpointStore(Path(checkpoint_dir)
+                                    / f"design-{sweep.medium}-{configuration}-{fp[:16]}", fp,
+                                    info={"what": "design_sweep", "n_designs": len(unique)})
+        report = ((lambda m, c=configuration: logger.info("designs %s: %s", c, m))
+                  if progress else None)
+        result = design_sweep(operator.operator, rhs, freqs, unique, progress=report,
+                              checkpoint=store, **options)
+        evaluate = reduced_outputs(problem, result.basis)
+        per_design = []
+        worst = np.zeros(len(unique))
+        tick = time.perf_counter()
+        for u in range(len(unique)):
+            coords, ind = result.solve(u)
+            worst[u] = float(ind.max())
+            per_design.append(evaluate(coords, freqs))
+        online_s = time.perf_counter() - tick
+        k = len(sweep.drives)
+        accel[configuration] = np.stack([np.asarray(o["accel"], float).reshape(freqs.size, k)
+                                         for o in per_design])[which]
+        if sweep.coupled is not None:
+            power[configuration] = np.stack([
+                np.asarray(o["power"], float).reshape(freqs.size, k) for o in per_design])[which]
+        indicator[configuration] = worst[which]
+        runs[configuration] = {**result.metadata, "distinct_designs": int(len(unique)),
+                               "max_indicator_all_frequencies": float(worst.max()),
+                               "evaluation_time_s": round(online_s, 3)}
+        logger.info("designs %s: %d distinct designs, %d factorisations, basis %d, worst "
+                    "indicator %.3g over all %d frequencies", configuration, len(unique),
+                    result.metadata["factorizations"], result.metadata["basis_size"],
+                    worst.max(), freqs.size)
+    metadata = {"sweep": reference.metadata, "designs": [d.label for d in designs],
+                "design_sweeps": runs, "wall_time_s": round(time.perf_counter() - start, 3),
+                "reference_sweep": reference.metadata.get("reduced")}
+    return DesignStudy(designs, freqs, tuple(sweep.drives), sweep.medium, accel, power,
+                       reference.accel[REFERENCE_CONFIGURATION],
+                       reference.power.get(REFERENCE_CONFIGURATION), indicator, metadata)

@@ -1,0 +1,414 @@
+r"""One reduced model for many designs: a greedy over (design, frequency) samples.
+
+A design changes only the scales of some affine terms (a rubber ring's modulus factor ``s``
+multiplies its stiffness term and divides its pressure term:
+:class:`~vibroacoustic.system.design.DesignOperator`), so every design ``d`` has the operator
+
+.. math:: A(\omega; d) = \sum_q s_{dq} f_q(\omega) A_q
+
+with the *same* matrices ``A_q``. One Galerkin projection ``V^H A_q V`` then serves every
+design, and a design's reduced system at a frequency is the weighted sum of the projected
+terms with the weights ``s_dq f_q(omega)``: no assembly and no projection per design.
+
+The basis is grown as by :func:`~vibroacoustic.solve.reduced.reduced_sweep`, with the
+training set extended to the designs:
+
+1. factorise ``A(omega_p; d_p)`` at an expansion sample and add the moments of ``x(omega;
+   d_p)`` there (:func:`.krylov.moment_basis`) to the basis;
+2. evaluate the sketched relative residual at every training sample (every design at the
+   training frequencies, :func:`training_frequencies`);
+3. if its largest value exceeds ``tol``, take that (design, frequency) as the next
+   expansion sample and go to 1.
+
+The first sample is the middle design at the band's centre. The moments follow frequency;
+with ``term_exponents`` (each term's scale a product of powers of the design parameters,
+``s_dq = prod_j p_dj^(e_jq)``: a ring's stiffness term has exponent 1 in its modulus factor,
+its pressure term -1) each expansion sample also adds the parameter sensitivities of its
+moment vectors, ``A^-1 (d A / d log p_j) v = A^-1 (sum_q e_jq s_dq f_q(omega_p) A_q) v``:
+one more solve per moment vector and parameter with the same factorisation, so that the
+basis holds the first-order change of the response with each ring's modulus. Other designs
+are reached too because each expansion sample is a design of its own (the greedy's count of
+factorisations measures how well one sample serves its neighbours). The result holds the projection, and
+:meth:`DesignSweepResult.solve` gives one design's reduced coordinates and indicator at
+every output frequency on demand (``16 m k n_f`` bytes a design), so that the caller turns
+each design into its outputs and keeps no more.
+
+The indicator is controlled on the training samples; :meth:`DesignSweepResult.solve`
+returns it at every output frequency, and callers report its largest value over all of
+them (:func:`vibroacoustic.solve.verify.check_against_direct` compares with direct solves).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import ArrayLike
+
+from ... import _validate as check
+from ...checkpoint import CheckpointStore, fingerprint
+from ...system.affine import AffineOperator
+from ..direct import factorize
+from .krylov import _solve_block, moment_basis
+from .products import sparse_times
+from .projection import Projection, row_scaling, unknown_scaling
+from .sketch import sparse_sign_embedding
+from .sweep import _check_rhs, _open_checkpoint, _output_weighted
+
+__all__ = ["DesignSweepResult", "design_sweep", "design_sweep_fingerprint",
+           "training_frequencies"]
+
+logger = logging.getLogger(__name__)
+
+#: Version of the checkpointed state of :func:`design_sweep` (part of its fingerprint).
+_STATE_FORMAT = "design-sweep-state-1"
+
+
+def training_frequencies(count: int, n_frequencies: int) -> np.ndarray:
+    """Indices of ``count`` output frequencies spread evenly over ``n_frequencies`` (all of
+    them if ``count >= n_frequencies``), the first and the last included."""
+    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 2:
+        raise ValueError(f"training_count={count!r} is not allowed: must be an integer >= 2")
+    if count >= n_frequencies:
+        return np.arange(n_frequencies)
+    return np.unique(np.round(np.linspace(0, n_frequencies - 1, count)).astype(np.int64))
+
+
+@dataclass
+class DesignSweepResult:
+    """What :func:`design_sweep` returns: the projection shared by every design.
+
+    Attributes
+    ----------
+    freq_hz : ndarray, shape (n_f,)
+    term_scales : ndarray, shape (n_d, Q)
+        The designs' term scales, as given.
+    expansion : list of (int, float)
+        The expansion samples ``(design, Hz)`` in the order the greedy chose them.
+    history : list of float
+        Largest training indicator after each expansion sample.
+    converged : bool
+        Largest training indicator ``<= tol``.
+    metadata : dict
+        Tolerance, counts (factorisations, solves, basis size, training samples), timings.
+    """
+
+    freq_hz: np.ndarray
+    term_scales: np.ndarray
+    expansion: list[tuple[int, float]]
+    history: list[float]
+    converged: bool
+    metadata: dict[str, Any] = field(default_factory=dict)
+    _projection: Projection | None = field(default=None, repr=False)
+    _theta: np.ndarray | None = field(default=None, repr=False)
+    _unknown_scale: np.ndarray | None = field(default=None, repr=False)
+    _output_rows: np.ndarray | None = field(default=None, repr=False)
+
+    @property
+    def n_designs(self) -> int:
+        return int(self.term_scales.shape[0])
+
+    @property
+    def basis(self) -> np.ndarray:
+        """``V`` in the unknowns of the system, shape (n, m): ``x = V y``."""
+        assert self._projection is not None and self._unknown_scale is not None
+        return self._unknown_scale[:, None] * self._projection.basis
+
+    def solve(self, design: int, frequencies: ArrayLike | None = None
+              ) -> tuple[np.ndarray, np.ndarray]:
+        """Reduced coordinates and indicator of one design.
+
+        Parameters
+        ----------
+        design : int
+            Row of ``term_scales``.
+        frequencies : array_like of int, optional
+            Indices into ``freq_hz`` (default all).
+
+        Returns
+        -------
+        coordinates : ndarray, shape (m, n_f) or (m, k, n_f)
+            ``x = V y`` (:attr:`basis`).
+        indicator : ndarray, shape (n_f,)
+            Sketched relative residual (output-weighted if the sweep had ``output_rows``),
+            the worst over the right-hand sides.
+        """
+        if isinstance(design, bool) or not isinstance(design, (int, np.integer)) \
+                or not 0 <= design < self.n_designs:
+            raise ValueError(f"design={design!r} is not allowed: must be an integer in "
+                             f"[0, {self.n_designs})")
+        assert self._projection is not None and self._theta is not None
+        index = (np.arange(self.freq_hz.size) if frequencies is None
+                 else np.asarray(frequencies, dtype=np.int64))
+        return _solve_design(self._projection, self._theta[index] * self.term_scales[design],
+                             self._output_rows)
+
+
+def _solve_design(projection: Projection, theta: np.ndarray, rows: np.ndarray | None
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    coords, indicator = projection.solve(theta)
+    if rows is not None:
+        indicator = _output_weighted(indicator, coords, projection.basis[rows])
+    if indicator.ndim == 2:
+        indicator = indicator.max(axis=0)
+    return coords, indicator
+
+
+def design_sweep_fingerprint(operator: AffineOperator, rhs: np.ndarray,
+                             frequencies_hz: ArrayLike, term_scales: ArrayLike,
+                             **options: Any) -> str:
+    """Fingerprint of a :func:`design_sweep` for its checkpoint: the operator, the
+    right-hand side, the frequencies, the designs' term scales and every option that
+    changes the result (``tol``, ``n_moments``, ``max_points``, ``backend``,
+    ``sketch_size``, ``seed``, ``training_count``, ``output_rows``, ``factorizer``)."""
+    unknown = sorted(set(options) - set(_FINGERPRINT_DEFAULTS))
+    if unknown:
+        raise ValueError(f"option(s) {unknown} are not allowed: must be among "
+                         f"{sorted(_FINGERPRINT_DEFAULTS)}")
+    values = {**_FINGERPRINT_DEFAULTS, **options}
+    rows = values["output_rows"]
+    values["output_rows"] = None if rows is None else np.unique(np.asarray(rows, np.int64))
+    values["tol"] = float(values["tol"])
+    b = np.asarray(rhs, dtype=complex)
+    return fingerprint(_STATE_FORMAT, operator=operator, rhs=b.ravel(), rhs_shape=b.shape,
+                       frequencies_hz=np.atleast_1d(np.asarray(frequencies_hz, dtype=float)),
+                       term_scales=np.asarray(term_scales, dtype=complex), **values)
+
+
+_FINGERPRINT_DEFAULTS: dict[str, Any] = {
+    "tol": 1e-3, "n_moments": 20, "max_points": 32, "backend": "auto", "sketch_size": 400,
+    "seed": 0, "training_count": 200, "output_rows": None, "factorizer": None,
+    "term_exponents": None,
+}
+
+
+def _weighted_product(operator: AffineOperator, weights: np.ndarray, vectors: np.ndarray
+                      ) -> np.ndarray:
+    """``sum_q w_q A_q V`` over the terms with a nonzero weight."""
+    out = np.zeros(vectors.shape, dtype=complex)
+    for weight, matrix in zip(weights, operator.matrices):
+        if weight != 0:
+            out += weight * sparse_times(matrix, vectors)
+    return out
+
+
+def _check_exponents(term_exponents: ArrayLike | None, n_terms: int) -> np.ndarray | None:
+    if term_exponents is None:
+        return None
+    exponents = np.asarray(term_exponents, dtype=float)
+    if exponents.ndim != 2 or exponents.shape[0] == 0 or exponents.shape[1] != n_terms \
+            or not np.all(np.isfinite(exponents)):
+        raise ValueError(f"term_exponents of shape {exponents.shape} is not allowed: must be "
+                         f"finite numbers of shape (parameters, {n_terms})")
+    return exponents
+
+
+def _check_scales(term_scales: ArrayLike, n_terms: int) -> np.ndarray:
+    try:
+        scales = np.asarray(term_scales, dtype=complex)
+    except (TypeError, ValueError):
+        raise ValueError(f"term_scales={term_scales!r} is not allowed: must be an array of "
+                         f"shape (designs, {n_terms}) of numbers") from None
+    if scales.ndim != 2 or scales.shape[0] == 0 or scales.shape[1] != n_terms:
+        raise ValueError(f"term_scales of shape {scales.shape} is not allowed: must be "
+                         f"(designs, {n_terms}), one row per design, one column per term "
+                         "of the operator")
+    bad = ~np.isfinite(scales) | (scales == 0)
+    if bad.any():
+        d, q = (int(i) for i in np.argwhere(bad)[0])
+        raise ValueError(f"term_scales[{d}, {q}]={complex(scales[d, q])!r} is not allowed: every "
+                         "scale must be a finite nonzero number")
+    return scales
+
+
+def design_sweep(operator: AffineOperator, rhs: np.ndarray, frequencies_hz: ArrayLike,
+                 term_scales: ArrayLike, *, tol: float = 1e-3, n_moments: int = 20,
+                 max_points: int = 32, backend: str = "auto", sketch_size: int = 400,
+                 seed: int = 0, training_count: int = 200,
+                 output_rows: Sequence[int] | None = None,
+                 term_exponents: ArrayLike | None = None,
+                 factorizer: Callable[[sp.csr_matrix], Any] | None = None,
+                 progress: Callable[[str], None] | None = None,
+                 checkpoint: str | os.PathLike[str] | CheckpointStore | None = None
+                 ) -> DesignSweepResult:
+    """A reduced basis for ``A(2 pi f; d) x = rhs`` at every frequency and design.
+
+    Parameters
+    ----------
+    operator : AffineOperator
+        ``A(omega)`` of the reference design (every scale 1), square ``n x n``; its
+        coefficients must accept complex ``omega``.
+    rhs : array_like, shape (n,) or (n, k)
+        Right-hand side(s), the same for every design (no zero column).
+    frequencies_hz : sequence of float
+        Output frequencies, Hz (> 0).
+    term_scales : array_like, shape (n_d, Q)
+        Row ``d``: the multiplier of each of the operator's ``Q`` terms in design ``d``
+        (:meth:`~vibroacoustic.system.design.DesignOperator.term_scales`); finite, nonzero.
+    tol : float, optional
+        Target of the largest sketched relative residual over the training samples.
+    n_moments : int, optional
+        Moments matched per expansion sample (>= 1).
+    max_points : int, optional
+        Largest number of expansion samples (factorisations).
+    backend, sketch_size, seed, output_rows, factorizer, progress :
+        As for :func:`~vibroacoustic.solve.reduced.reduced_sweep`.
+    training_count : int, optional
+        Output frequencies per design in the training set (spread evenly,
+        :func:`training_frequencies`); the greedy evaluates ``n_d training_count``
+        samples after each expansion sample.
+    term_exponents : array_like, shape (n_p, Q), optional
+        Exponent of each design parameter in each term's scale (module docstring); given,
+        every expansion sample adds the moment vectors' sensitivities to the parameters
+        (``n_p`` solves per moment vector).
+    checkpoint : path-like or CheckpointStore, optional
+        Folder (or a store opened with :func:`design_sweep_fingerprint`) for the greedy's
+        state after each expansion sample; an existing state of the same inputs is resumed
+        and gives the same numbers as an uninterrupted sweep.
+
+    Returns
+    -------
+    DesignSweepResult
+    """
+    start = time.perf_counter()
+    freqs = check.positive_array("frequencies_hz",
+                                 np.atleast_1d(np.asarray(frequencies_hz, dtype=float)))
+    tol = check.positive("tol", tol)
+    if isinstance(max_points, bool) or not isinstance(max_points, (int, np.integer)) \
+            or max_points < 1:
+        raise ValueError(f"max_points={max_points!r} is not allowed: must be an integer >= 1")
+    scales = _check_scales(term_scales, len(operator.matrices))
+    exponents = _check_exponents(term_exponents, len(operator.matrices))
+    n = operator.shape[0]
+    b = _check_rhs(rhs, operator.shape)
+    train = training_frequencies(training_count, freqs.size)
+    rows = None
+    if output_rows is not None:
+        rows = np.unique(np.asarray(output_rows, dtype=np.int64))
+        if rows.size == 0 or rows[0] < 0 or rows[-1] >= n:
+            raise ValueError(f"output_rows must be a non-empty set of indices in [0, {n}), "
+                             f"got {rows.size} indices spanning {rows[:1]}..{rows[-1:]}")
+    store = None
+    if checkpoint is not None:
+        fp = design_sweep_fingerprint(
+            operator, b, freqs, scales, tol=tol, n_moments=n_moments,
+            max_points=int(max_points), backend=backend, sketch_size=sketch_size, seed=seed,
+            training_count=int(training_count), output_rows=rows, factorizer=factorizer,
+            term_exponents=exponents)
+        store = _open_checkpoint(checkpoint, fp, {"n": n, "n_designs": int(scales.shape[0]),
+                                                  "n_frequencies": int(freqs.size),
+                                                  "what": "design_sweep state"})
+    omegas = 2.0 * np.pi * freqs
+    lo, hi = float(omegas.min()), float(omegas.max())
+    centre = 0.5 * (lo + hi)
+    radius = max(0.5 * (hi - lo), 0.05 * hi)
+    # The scalings of reduced_sweep, from the reference design at the band's centre.
+    unknown_scale = unknown_scaling(operator(centre))
+    operator = operator.scaled(unknown_scale, unknown_scale)
+    b = unknown_scale * b if b.ndim == 1 else unknown_scale[:, None] * b
+    projection = Projection(operator, b, row_scaling(operator(centre)),
+                            sparse_sign_embedding(n, min(sketch_size, n), seed=seed))
+    theta = np.array([operator.coefficient_values(float(w)) for w in omegas])
+    log: dict[str, Any] = {"points": [], "history": [], "factor_times": [],
+                           "moment_times": [], "solves": 0, "added": 0, "elapsed_s": 0.0,
+                           "training_s": 0.0}
+    state = None if store is None else store.get("state")
+    if state is not None:
+        projection.restore(state)
+        log = {k: state[k] for k in log}
+        log["points"] = [tuple(p) for p in np.asarray(log["points"]).reshape(-1, 2)]
+        logger.info("design sweep: resuming after %d expansion sample(s) from %s",
+                    len(log["points"]), store.folder)
+    resumed = len(log["points"])
+    earlier_s = float(log["elapsed_s"])
+    points, history = log["points"], log["history"]
+    sample = (scales.shape[0] // 2, centre)
+    fresh = resumed == 0
+    floor = False
+    worst_value = np.inf
+    while True:
+        if fresh:
+            design, omega_p = sample
+            design_operator = operator.with_term_scales(scales[int(design)])
+            matrix = design_operator(omega_p)
+            lu = factorize(matrix, backend=backend) if factorizer is None else factorizer(matrix)
+            log["factor_times"].append(lu.factor_time_s)
+            moments = moment_basis(design_operator, b, omega_p, lu, n_moments, radius)
+            vectors = moments.vectors
+            if exponents is not None:
+                values = design_operator.coefficient_values(omega_p)
+                sensitivities = [_solve_block(lu, _weighted_product(
+                    design_operator, values * row, vectors)) for row in exponents]
+                log["solves"] += len(sensitivities) * vectors.shape[1]
+                vectors = np.column_stack([vectors, *sensitivities])
+            del lu, matrix, design_operator
+            log["solves"] += moments.solves
+            log["moment_times"].append(moments.time_s)
+            log["added"] = projection.extend(vectors)
+            points.append((float(design), float(omega_p)))
+        tick = time.perf_counter()
+        worst_value, worst = -np.inf, (0, 0)
+        for d in range(scales.shape[0]):
+            _, indicator = _solve_design(projection, theta[train] * scales[d], rows)
+            i = int(np.argmax(indicator))
+            if indicator[i] > worst_value:
+                worst_value, worst = float(indicator[i]), (d, int(train[i]))
+        log["training_s"] += time.perf_counter() - tick
+        if fresh:
+            history.append(worst_value)
+            if store is not None:
+                log["elapsed_s"] = earlier_s + time.perf_counter() - start
+                store.save("state", {**projection.state(), **log,
+                                     "points": np.asarray(points, dtype=float)})
+        message = (f"expansion sample {len(points)} (design {int(points[-1][0])}, "
+                   f"{points[-1][1] / (2 * np.pi):.6g} Hz)"
+                   f"{'' if fresh else ' (from the checkpoint)'}: +{log['added']} vectors "
+                   f"(basis {projection.size}), max indicator {worst_value:.3g} at design "
+                   f"{worst[0]}, {freqs[worst[1]]:.6g} Hz")
+        fresh = True
+        logger.log(logging.DEBUG if progress is not None else logging.INFO, message)
+        if progress is not None:
+            progress(message)
+        if worst_value <= tol or len(points) >= max_points:
+            break
+        sample = (worst[0], float(omegas[worst[1]]))
+        if log["added"] == 0 or any(d == sample[0] and np.isclose(w, sample[1], rtol=1e-9,
+                                                                  atol=0.0)
+                                    for d, w in points):
+            floor = True  # the worst sample is an expansion sample already: rounding floor
+            break
+    wall = earlier_s + time.perf_counter() - start
+    factor_times = log["factor_times"]
+    converged = bool(worst_value <= tol)
+    metadata = {
+        "method": "moment matching at greedily chosen (design, frequency) samples, one "
+                  "Galerkin projection for every design, sketched relative residual",
+        "tol": tol, "n_moments": n_moments, "max_points": max_points,
+        "n_designs": int(scales.shape[0]), "n_frequencies": int(freqs.size),
+        "training_frequencies": int(train.size),
+        "training_samples": int(train.size * scales.shape[0]),
+        "n": n, "basis_size": projection.size, "basis_bytes": int(projection.basis.nbytes),
+        "expansion": [{"design": int(d), "hz": w / (2 * np.pi)} for d, w in points],
+        "factorizations": len(points), "solves": int(log["solves"]),
+        "factor_time_s": [round(t, 4) for t in factor_times],
+        "moment_time_s": [round(t, 4) for t in log["moment_times"]],
+        "training_time_s": round(float(log["training_s"]), 3),
+        "wall_time_s": round(wall, 3),
+        "factorization_equivalents": round(wall / max(np.mean(factor_times), 1e-12), 2),
+        "converged": converged, "max_training_indicator": worst_value,
+        "stopped_at_rounding_floor": floor, "resumed_from_point": resumed,
+        "output_weighted": rows is not None,
+        "checkpoint": None if store is None else str(store.folder),
+    }
+    if not converged:
+        logger.warning("design sweep stopped at max training indicator %.3g > tol %.3g after "
+                       "%d expansion samples", worst_value, tol, len(points))
+    return DesignSweepResult(freqs, scales, [(int(d), w / (2 * np.pi)) for d, w in points],
+                             list(history), converged, metadata, projection, theta,
+                             unknown_scale, rows)
