@@ -402,13 +402,23 @@ class StructuralModel:
         out[:self._n_u] = displacement_vector
         return out
 
-    def gravity_load(self, acceleration: np.ndarray) -> np.ndarray:
-        """Load vector of the body force ``rho g`` (``g`` in m/s^2) on every subdomain."""
+    def gravity_load(self, acceleration: np.ndarray,
+                     parts: Sequence[str] | None = None,
+                     materials: Mapping[str, SolidMaterial] | None = None) -> np.ndarray:
+        """Load vector of the body force ``rho g`` (``g`` in m/s^2) on every subdomain (or
+        on those named in ``parts``), with the densities of ``materials`` (overrides, as in
+        :meth:`operator`)."""
+        self._check_override(materials)
         groups = _subdomain_elements(self.mesh)
+        chosen = list(self.blocks) if parts is None else list(parts)
+        unknown = sorted(set(chosen) - set(self.blocks))
+        if unknown:
+            raise ValueError(f"parts={list(parts or ())!r} is not allowed: {unknown} are not "
+                             f"subdomains of this structure ({sorted(self.blocks)})")
         total = np.zeros(self._n)
-        for name in self.blocks:
+        for name in chosen:
             sub = Basis(self.mesh, self.basis.elem, elements=groups[name])
-            rho = self.materials[name].density
+            rho = self._material(name, materials).density
             total[:self._n_u] += body_force(rho * np.asarray(acceleration, float)).assemble(sub)
         return total
 
