@@ -144,7 +144,64 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("--workers", type=int, default=None, metavar="N",
                        help="solve chunks of frequencies on a local cluster of N processes "
                        "(each assembles nothing: the operator travels to it once)")
+    design = sub.add_parser(
+        "design", help="explore ring designs: insertion loss, sag and resonance per design",
+        description="Sweep a grid of ring hardnesses (and loss factors) through one reduced "
+        "model per isolation configuration; write DIR/designs.csv, DIR/designs.nc, heat maps "
+        "of the band insertion loss and DIR/metadata.json (the best designs meeting the "
+        "limits). docs/isolator_designs.md.")
+    design.add_argument("--hs1", type=float, nargs="+", default=[40, 50, 60, 70, 80, 90],
+                        metavar="H", help="ring 1 Shore A hardnesses (default 40 .. 90 by 10)")
+    design.add_argument("--hs2", type=float, nargs="+", default=None, metavar="H",
+                        help="ring 2 Shore A hardnesses (default those of ring 1)")
+    design.add_argument("--loss", type=float, nargs="+", default=[0.0], metavar="ETA",
+                        help="loss factors added to both rings' rubber (default 0)")
+    design.add_argument("--medium", choices=tuple(MEDIA), default="water",
+                        help="surrounding medium (default water)")
+    design.add_argument("--mesh", choices=tuple(PRESETS), default="coarse",
+                        help="mesh preset (default coarse)")
+    design.add_argument("--drives", default="x,y,z", metavar="D[,D...]",
+                        help="drive directions (default x,y,z)")
+    design.add_argument("--configurations", nargs="+", default=["single_stage", "two_stage"],
+                        choices=("single_stage", "two_stage"),
+                        help="isolated configurations to design (default both)")
+    design.add_argument("--freq-min", type=float, default=10.0, metavar="HZ")
+    design.add_argument("--freq-max", type=float, default=2000.0, metavar="HZ")
+    design.add_argument("--freq-count", type=int, default=1991, metavar="N")
+    design.add_argument("--max-sag-mm", type=float, default=None, metavar="MM",
+                        help="flag designs whose power module or battery sags more (mm)")
+    design.add_argument("--min-resonance-hz", type=float, default=None, metavar="HZ",
+                        help="flag designs whose first isolator resonance is lower")
+    design.add_argument("--max-resonance-hz", type=float, default=None, metavar="HZ",
+                        help="flag designs whose first isolator resonance is higher")
+    design.add_argument("--out", type=Path, default=Path("results") / "designs", metavar="DIR",
+                        help="output folder (default ./results/designs)")
+    design.add_argument("--no-plots", action="store_true", help="no heat maps")
+    design.add_argument("--checkpoint", type=Path, default=None, metavar="DIR",
+                        help="checkpoint folder (default DIR/checkpoints of --out)")
     return parser
+
+
+def _explore_designs(args: argparse.Namespace) -> int:
+    from .design_output import explore_designs
+    from .models.design_constraints import ConstraintLimits
+    from .models.designs import design_grid
+    from .models.drives import check_drives
+
+    freq_hz = _frequency_option(args)  # every option is checked before anything is written
+    designs = design_grid(args.hs1, args.hs2, args.loss)
+    limits = ConstraintLimits(
+        None if args.max_sag_mm is None else 1e-3 * args.max_sag_mm,
+        args.min_resonance_hz, args.max_resonance_hz)
+    drives = check_drives(tuple(d.strip() for d in args.drives.split(",") if d.strip()))
+    with _log_file(args.out, args.verbose):
+        explore_designs(
+            designs, freq_hz, medium=args.medium, mesh=args.mesh, drives=drives,
+            configurations=args.configurations, limits=limits, out=args.out,
+            checkpoint_dir=args.checkpoint or args.out / "checkpoints",
+            plots=not args.no_plots)
+    print(args.out / "designs.csv")
+    return 0
 
 
 def _solve_case(args: argparse.Namespace) -> int:
@@ -453,7 +510,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     _configure_logging(args.verbose, args.quiet)
-    commands = {"study": _run_studies, "mesh": _build_mesh, "solve": _solve_case}
+    commands = {"study": _run_studies, "mesh": _build_mesh, "solve": _solve_case,
+                "design": _explore_designs}
     if args.command not in commands:
         parser.print_help()
         return 0
