@@ -346,7 +346,12 @@ def design_sweep(operator: AffineOperator, rhs: np.ndarray, frequencies_hz: Arra
                 sensitivities = [_solve_block(lu, _weighted_product(
                     design_operator, values * row, vectors)) for row in exponents]
                 log["solves"] += len(sensitivities) * vectors.shape[1]
+                # each column at unit length: the projection drops directions by their
+                # length against the longest column, and a sensitivity may be 1e10 times
+                # a moment vector's
                 vectors = np.column_stack([vectors, *sensitivities])
+                vectors = vectors / np.maximum(np.linalg.norm(vectors, axis=0),
+                                               np.finfo(float).tiny)
             del lu, matrix, design_operator
             log["solves"] += moments.solves
             log["moment_times"].append(moments.time_s)
