@@ -183,3 +183,16 @@ def test_training_frequencies():
     assert got[0] == 0 and got[-1] == 9 and got.size == 4
     with pytest.raises(ValueError, match="training_count=1"):
         training_frequencies(1, 10)
+
+
+def test_nested_sweep_of_a_design_matches_its_direct_reduced_solve(bar_sweep):
+    """A design's projected system swept by its own reduced sweep (``nested_tol``) gives the
+    coordinates of the m x m solves to the nested tolerance's accuracy (tip within 1e-5
+    relative), with the full system's indicator still below the sweep's tol."""
+    operator, rhs, scales, result = bar_sweep
+    plain, plain_indicator = result.solve(4)
+    nested, indicator = result.solve(4, nested_tol=1e-9)
+    tip_plain = result.basis[-1] @ plain
+    tip_nested = result.basis[-1] @ nested
+    assert np.max(np.abs(tip_nested - tip_plain) / np.abs(tip_plain)) < 1e-5
+    assert indicator.max() < 1e-5 and plain_indicator.max() < 1e-5

@@ -207,7 +207,8 @@ def sweep_designs(sweep: GliderSweep, designs: Sequence[RingDesign],
                   frequencies_hz: Sequence[float] | np.ndarray, *,
                   configurations: Sequence[str] | None = None, tol: float = 1e-3,
                   n_moments: int = 20, max_points: int = 32, training_count: int = 200,
-                  sensitivities: bool = True, checkpoint_dir: str | Path | None = None,
+                  sensitivities: bool = True, nested_tol: float | None = None,
+                  checkpoint_dir: str | Path | None = None,
                   progress: bool = True) -> DesignStudy:
     """Every design's response in the isolated configurations of ``sweep``.
 
@@ -227,6 +228,13 @@ def sweep_designs(sweep: GliderSweep, designs: Sequence[RingDesign],
         Add each expansion sample's sensitivities to the rings' moduli to the basis
         (``term_exponents`` of :func:`~vibroacoustic.solve.reduced.design_sweep`; default
         True).
+    nested_tol : float, optional
+        Each design's projected system is swept by a reduced sweep of its own to this
+        tolerance (:meth:`~vibroacoustic.solve.reduced.DesignSweepResult.solve`; default
+        ``tol / 1000``), which makes a frequency of a design cost a solve of that sweep's
+        basis instead of the shared one's; where the full system's indicator (weighted to
+        the wing) then exceeds ``tol``, that frequency is solved on the shared basis.
+        ``0`` solves the shared basis at every frequency.
     checkpoint_dir : path-like, optional
         One sub-folder per configuration's design sweep
         (``design-<medium>-<configuration>-<16 hex digits>``) and the reference sweep's
@@ -293,8 +301,17 @@ def sweep_designs(sweep: GliderSweep, designs: Sequence[RingDesign],
         per_design = []
         worst = np.zeros(len(unique))
         tick = time.perf_counter()
+        inner = tol / 1000 if nested_tol is None else nested_tol
+        replaced = 0
         for u in range(len(unique)):
-            coords, ind = result.solve(u)
+            coords, ind = result.solve(u, nested_tol=inner or None)
+            # where the nested sweep's solution misses the full system's tolerance (its
+            # own residual does not see how small the wing's response is), solve the
+            # shared basis there
+            missed = np.flatnonzero(ind > tol)
+            if missed.size and inner:
+                coords[..., missed], ind[missed] = result.solve(u, missed)
+                replaced += int(missed.size)
             worst[u] = float(ind.max())
             per_design.append(evaluate(coords, freqs))
         online_s = time.perf_counter() - tick
@@ -306,6 +323,8 @@ def sweep_designs(sweep: GliderSweep, designs: Sequence[RingDesign],
                 np.asarray(o["power"], float).reshape(freqs.size, k) for o in per_design])[which]
         indicator[configuration] = worst[which]
         runs[configuration] = {**result.metadata, "distinct_designs": int(len(unique)),
+                               "nested_tol": inner, "frequencies_solved_on_the_shared_basis":
+                               replaced,
                                "max_indicator_all_frequencies": float(worst.max()),
                                "evaluation_time_s": round(online_s, 3)}
         logger.info("designs %s: %d distinct designs, %d factorisations, basis %d, worst "

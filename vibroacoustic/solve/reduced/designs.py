@@ -109,6 +109,7 @@ class DesignSweepResult:
     _theta: np.ndarray | None = field(default=None, repr=False)
     _unknown_scale: np.ndarray | None = field(default=None, repr=False)
     _output_rows: np.ndarray | None = field(default=None, repr=False)
+    _coefficients: tuple[Any, ...] = field(default=(), repr=False)
 
     @property
     def n_designs(self) -> int:
@@ -120,7 +121,8 @@ class DesignSweepResult:
         assert self._projection is not None and self._unknown_scale is not None
         return self._unknown_scale[:, None] * self._projection.basis
 
-    def solve(self, design: int, frequencies: ArrayLike | None = None
+    def solve(self, design: int, frequencies: ArrayLike | None = None, *,
+              nested_tol: float | None = None, nested_moments: int = 20
               ) -> tuple[np.ndarray, np.ndarray]:
         """Reduced coordinates and indicator of one design.
 
@@ -130,6 +132,14 @@ class DesignSweepResult:
             Row of ``term_scales``.
         frequencies : array_like of int, optional
             Indices into ``freq_hz`` (default all).
+        nested_tol : float, optional
+            Given, the design's projected system (``m`` unknowns) is itself swept by
+            :func:`~vibroacoustic.solve.reduced.reduced_sweep` to this tolerance of its own
+            residual, so that each frequency costs a solve of that sweep's smaller basis
+            instead of an ``m x m`` one (``m^3``): the cost that dominates many designs.
+            The indicator returned is still the full system's.
+        nested_moments : int, optional
+            Moments per expansion point of that nested sweep.
 
         Returns
         -------
@@ -146,8 +156,33 @@ class DesignSweepResult:
         assert self._projection is not None and self._theta is not None
         index = (np.arange(self.freq_hz.size) if frequencies is None
                  else np.asarray(frequencies, dtype=np.int64))
-        return _solve_design(self._projection, self._theta[index] * self.term_scales[design],
-                             self._output_rows)
+        theta = self._theta[index] * self.term_scales[design]
+        if nested_tol is None:
+            return _solve_design(self._projection, theta, self._output_rows)
+        coords = _nested_coordinates(self._projection, self._coefficients,
+                                     self.term_scales[design], self.freq_hz[index],
+                                     check.positive("nested_tol", nested_tol), nested_moments)
+        indicator = self._projection.indicator(theta, coords)
+        if self._output_rows is not None:
+            indicator = _output_weighted(indicator, coords,
+                                         self._projection.basis[self._output_rows])
+        return coords, indicator.max(axis=0) if indicator.ndim == 2 else indicator
+
+
+def _nested_coordinates(projection: Projection, coefficients: Sequence[Any],
+                        scales: np.ndarray, freqs: np.ndarray, tol: float,
+                        n_moments: int) -> np.ndarray:
+    """The coordinates of one design from a reduced sweep of its projected system."""
+    from .sweep import reduced_sweep
+
+    k = projection.size
+    terms = [(c, sp.csr_matrix(projection.reduced[q] * scales[q]))
+             for q, c in enumerate(coefficients)]
+    inner = reduced_sweep(AffineOperator(terms), projection.reduced_rhs, freqs, tol=tol,
+                          n_moments=n_moments, sketch_size=min(400, k), backend="superlu")
+    if inner.coordinates.ndim == 2:
+        return inner.basis @ inner.coordinates
+    return np.tensordot(inner.basis, inner.coordinates, axes=1)
 
 
 def _solve_design(projection: Projection, theta: np.ndarray, rows: np.ndarray | None
@@ -416,4 +451,4 @@ def design_sweep(operator: AffineOperator, rhs: np.ndarray, frequencies_hz: Arra
                        "%d expansion samples", worst_value, tol, len(points))
     return DesignSweepResult(freqs, scales, [(int(d), w / (2 * np.pi)) for d, w in points],
                              list(history), converged, metadata, projection, theta,
-                             unknown_scale, rows)
+                             unknown_scale, rows, tuple(operator.coefficients))

@@ -145,9 +145,22 @@ class Projection:
             ``||S D (b_j - A V y_j)|| / (||S D b_j|| + sum_q |f_q| ||S D A_q V y_j||)``
             per right-hand side ``j``.
         """
+        return self._solve(theta, None, chunk)
+
+    def indicator(self, theta: np.ndarray, coordinates: np.ndarray, chunk: int = 64
+                  ) -> np.ndarray:
+        """The sketched relative residual of given reduced ``coordinates`` (as returned by
+        :meth:`solve`, e.g. from a further reduction of the projected system) at the rows
+        of ``theta``: shape (n_f,), or (k, n_f)."""
+        return self._solve(theta, coordinates, chunk)[1]
+
+    def _solve(self, theta: np.ndarray, given: np.ndarray | None, chunk: int
+               ) -> tuple[np.ndarray, np.ndarray]:
         k, n_f = self.size, theta.shape[0]
         columns = 1 if self.rhs.ndim == 1 else self.rhs.shape[1]
         coords = np.zeros((k, columns, n_f), dtype=complex)
+        if given is not None:
+            coords[:] = np.asarray(given).reshape(k, columns, n_f)
         indicator = np.zeros((columns, n_f))
         sketched_rhs = self.sketched_rhs.reshape(self.sketched_rhs.shape[0], columns).T
         sketched_norms = [np.linalg.norm(column) for column in sketched_rhs]
@@ -157,10 +170,13 @@ class Projection:
         with single_blas_thread():
             for lo in range(0, n_f, chunk):
                 t = theta[lo:lo + chunk]                               # (c, Q)
-                matrices = (t @ flat).reshape(t.shape[0], k, k)
-                rhs = np.broadcast_to(reduced_rhs, (t.shape[0], k, columns))
-                y_all = np.linalg.solve(matrices, rhs)                 # (c, k, columns)
-                coords[:, :, lo:lo + chunk] = y_all.transpose(1, 2, 0)
+                if given is None:
+                    matrices = (t @ flat).reshape(t.shape[0], k, k)
+                    rhs = np.broadcast_to(reduced_rhs, (t.shape[0], k, columns))
+                    y_all = np.linalg.solve(matrices, rhs)             # (c, k, columns)
+                    coords[:, :, lo:lo + chunk] = y_all.transpose(1, 2, 0)
+                else:
+                    y_all = coords[:, :, lo:lo + chunk].transpose(2, 0, 1)
                 for j in range(columns):
                     y = y_all[..., j]                                  # (c, k)
                     terms = np.einsum("fq,qsk,fk->fqs", t, self.sketched, y, optimize=True)
