@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.linalg
+import scipy.sparse as sp
 import scipy.sparse.linalg
 
 from geometry import names
@@ -258,12 +259,13 @@ def _static(material):
     return dataclasses.replace(material, loss_factor=0.0)
 
 
-def _weighted(operator: AffineOperator, weights: np.ndarray):
-    out = None
+def _weighted(operator: AffineOperator, weights: np.ndarray) -> sp.csr_matrix:
+    """``sum_q w_q A_q``."""
+    out = sp.csr_matrix(operator.shape, dtype=complex)
     for w, matrix in zip(weights, operator.matrices):
         if w != 0:
-            out = w * matrix if out is None else out + w * matrix
-    return out.tocsr()
+            out = out + w * matrix
+    return sp.csr_matrix(out)
 
 
 def _orthonormal(basis: np.ndarray, vectors: np.ndarray) -> np.ndarray:
@@ -292,7 +294,8 @@ class _Condensed:
         self.pressure_terms = list(pressure_terms)
         masses = [q for q, c in enumerate(operator.coefficients)
                   if c.kind == "minus_omega_squared"]
-        self.full_mass = sum(operator.matrices[q] for q in masses).real
+        self.full_mass = sp.csr_matrix(_weighted(operator, np.isin(
+            np.arange(len(operator.matrices)), masses).astype(float)).real)
         self.mass = self.full_mass[self.u][:, self.u]
         self.stiff_terms = [q for q in range(len(operator.matrices))
                             if q not in masses and q not in self.pressure_terms]
@@ -303,8 +306,10 @@ class _Condensed:
                 raise ValueError(f"term {operator.coefficients[q].name!r} couples the rings' "
                                  "pressure to the displacement with a frequency-dependent "
                                  "coefficient: the condensation needs a constant one")
-        self.coupling = sum(operator.matrices[q][p][:, self.u] for q in coupling)  # K_pu
-        self.coupling_up = sum(operator.matrices[q][self.u][:, p] for q in coupling)
+        chosen = _weighted(operator, np.isin(np.arange(len(operator.matrices)),
+                                             coupling).astype(float))
+        self.coupling = chosen[p][:, self.u]                                     # K_pu
+        self.coupling_up = chosen[self.u][:, p]
         # each ring's pressure rows and its block's factorisation
         self.rings = []
         for q in self.pressure_terms:
@@ -347,8 +352,10 @@ class _Reduced:
     def matrix(self, scales: np.ndarray, omega: float) -> np.ndarray:
         """The condensed reduced stiffness ``V^T K_c V`` of a design at ``omega``."""
         own, rings = self._weights(scales, omega)
-        out = sum(w * k for w, k in zip(own, self.stiff))
-        return out + sum(w * k for w, k in zip(rings, self.ring_stiff))
+        out = np.zeros(self.mass.shape, dtype=complex)
+        for w, k in zip([*own, *rings], [*self.stiff, *self.ring_stiff]):
+            out += w * k
+        return out
 
     def solve(self, scales: np.ndarray, omega: float) -> np.ndarray:
         return np.linalg.solve(self.matrix(scales, omega).real, self.rhs)

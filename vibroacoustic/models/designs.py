@@ -284,9 +284,11 @@ def sweep_designs(sweep: GliderSweep, designs: Sequence[RingDesign],
         which = np.asarray(which).reshape(-1)
         problem = sweep.problem(configuration)
         rhs = problem.constant_load
-        options = dict(tol=tol, n_moments=n_moments, max_points=max_points,
-                       training_count=training_count, output_rows=problem.output_rows(),
-                       term_exponents=exponents if sensitivities else None)
+        assert rhs is not None  # the glider's drives are constant loads
+        options: dict[str, Any] = dict(
+            tol=tol, n_moments=n_moments, max_points=max_points,
+            training_count=training_count, output_rows=problem.output_rows(),
+            term_exponents=exponents if sensitivities else None)
         store = None
         if checkpoint_dir is not None:
             fp = design_sweep_fingerprint(operator.operator, rhs, freqs, unique, **options)

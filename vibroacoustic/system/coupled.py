@@ -170,7 +170,8 @@ class CoupledModel:
 
     def _embedded(self, structural: AffineOperator,
                   fluid_blocks: dict[Coefficient, sp.csr_matrix] | None,
-                  own: set[int] = frozenset()) -> tuple[AffineOperator, dict[int, int]]:
+                  own: set[int] | frozenset[int] = frozenset()
+                  ) -> tuple[AffineOperator, dict[int, int]]:
         """The structural operator embedded in ``[u; p]`` with the coupling and the
         fluid's terms; the structural terms of index in ``own`` stay terms of their own.
         Returns the operator and where each of those terms is in it."""

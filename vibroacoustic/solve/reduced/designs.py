@@ -354,7 +354,7 @@ def design_sweep(operator: AffineOperator, rhs: np.ndarray, frequencies_hz: Arra
                            "moment_times": [], "solves": 0, "added": 0, "elapsed_s": 0.0,
                            "training_s": 0.0}
     state = None if store is None else store.get("state")
-    if state is not None:
+    if store is not None and state is not None:
         projection.restore(state)
         log = {k: state[k] for k in log}
         log["points"] = [tuple(p) for p in np.asarray(log["points"]).reshape(-1, 2)]
