@@ -196,3 +196,23 @@ def test_nested_sweep_of_a_design_matches_its_direct_reduced_solve(bar_sweep):
     tip_nested = result.basis[-1] @ nested
     assert np.max(np.abs(tip_nested - tip_plain) / np.abs(tip_plain)) < 1e-5
     assert indicator.max() < 1e-5 and plain_indicator.max() < 1e-5
+
+
+def test_designs_outside_the_training_set_are_checked_and_join_it():
+    """Trained on one design only, the greedy checks the others once it meets tol there,
+    adds the worst that misses, and goes on: it ends with more training designs, and a
+    design that never trained is as accurate as the rest (tip within 1e-4 relative of a
+    direct solve at its worst indicator)."""
+    operator, rhs = _bar()
+    scales = _designs()
+    result = design_sweep(operator, rhs, FREQ_HZ, scales, tol=1e-6, n_moments=12,
+                          training_count=100, training_designs=1)
+    trained = result.metadata["training_designs"]
+    assert result.converged and len(trained) > 1
+    never = [d for d in range(scales.shape[0]) if d not in trained]
+    assert never, trained
+    for d in never[:2]:
+        coords, indicator = result.solve(d)
+        i = int(np.argmax(indicator))
+        exact = _direct(operator, rhs, scales, d, i)[-1]
+        assert abs(result.basis[-1] @ coords[:, i] - exact) <= 1e-4 * abs(exact)

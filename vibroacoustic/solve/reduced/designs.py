@@ -15,10 +15,13 @@ training set extended to the designs:
 
 1. factorise ``A(omega_p; d_p)`` at an expansion sample and add the moments of ``x(omega;
    d_p)`` there (:func:`.krylov.moment_basis`) to the basis;
-2. evaluate the sketched relative residual at every training sample (every design at the
-   training frequencies, :func:`training_frequencies`);
+2. evaluate the sketched relative residual at every training sample: the training designs
+   (a few spread over the designs' term scales) at the training frequencies
+   (:func:`training_frequencies`);
 3. if its largest value exceeds ``tol``, take that (design, frequency) as the next
-   expansion sample and go to 1.
+   expansion sample and go to 1; once it is met, check the other designs at the training
+   frequencies, and if one misses ``tol`` it joins the training designs and its worst
+   sample is the next expansion sample.
 
 The first sample is the middle design at the band's centre. The moments follow frequency;
 with ``term_exponents`` (each term's scale a product of powers of the design parameters,
@@ -67,7 +70,7 @@ __all__ = ["DesignSweepResult", "design_sweep", "design_sweep_fingerprint",
 logger = logging.getLogger(__name__)
 
 #: Version of the checkpointed state of :func:`design_sweep` (part of its fingerprint).
-_STATE_FORMAT = "design-sweep-state-1"
+_STATE_FORMAT = "design-sweep-state-2"
 
 
 def training_frequencies(count: int, n_frequencies: int) -> np.ndarray:
@@ -219,8 +222,49 @@ def design_sweep_fingerprint(operator: AffineOperator, rhs: np.ndarray,
 _FINGERPRINT_DEFAULTS: dict[str, Any] = {
     "tol": 1e-3, "n_moments": 20, "max_points": 32, "backend": "auto", "sketch_size": 400,
     "seed": 0, "training_count": 200, "output_rows": None, "factorizer": None,
-    "term_exponents": None,
+    "term_exponents": None, "training_designs": 8,
 }
+
+
+def _spread_designs(scales: np.ndarray, count: int | None) -> list[int]:
+    """The middle design, then each design farthest (in ``log`` of the term scales, modulus
+    and phase) from those chosen, ``count`` in all (every design for ``None``)."""
+    n = scales.shape[0]
+    if count is None or count >= n:
+        order = [n // 2] + [d for d in range(n) if d != n // 2]
+        return order
+    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
+        raise ValueError(f"training_designs={count!r} is not allowed: must be an integer >= 1 "
+                         "or None")
+    logs = np.log(scales)
+    points = np.column_stack([logs.real, logs.imag])
+    chosen = [n // 2]
+    distance = np.linalg.norm(points - points[chosen[0]], axis=1)
+    while len(chosen) < count:
+        nxt = int(np.argmax(distance))
+        chosen.append(nxt)
+        distance = np.minimum(distance, np.linalg.norm(points - points[nxt], axis=1))
+    return chosen
+
+
+def _worst(projection: Projection, theta: np.ndarray, train: np.ndarray,
+           scales: np.ndarray, designs: Sequence[int], rows: np.ndarray | None
+           ) -> tuple[float, tuple[int, int]]:
+    """The largest indicator over ``designs`` at the training frequencies, and where."""
+    worst_value, worst = -np.inf, (designs[0], int(train[0]))
+    for d in designs:
+        _, indicator = _solve_design(projection, theta[train] * scales[d], rows)
+        i = int(np.argmax(indicator))
+        if indicator[i] > worst_value:
+            worst_value, worst = float(indicator[i]), (int(d), int(train[i]))
+    return worst_value, worst
+
+
+def _at_a_point(sample: tuple[int, int], omegas: np.ndarray,
+                points: Sequence[tuple[float, float]]) -> bool:
+    """Whether the (design, frequency index) ``sample`` is an expansion sample already."""
+    return any(int(d) == sample[0] and np.isclose(w, omegas[sample[1]], rtol=1e-9, atol=0.0)
+               for d, w in points)
 
 
 def _weighted_product(operator: AffineOperator, weights: np.ndarray, vectors: np.ndarray
@@ -266,6 +310,7 @@ def design_sweep(operator: AffineOperator, rhs: np.ndarray, frequencies_hz: Arra
                  term_scales: ArrayLike, *, tol: float = 1e-3, n_moments: int = 20,
                  max_points: int = 32, backend: str = "auto", sketch_size: int = 400,
                  seed: int = 0, training_count: int = 200,
+                 training_designs: int | None = 8,
                  output_rows: Sequence[int] | None = None,
                  term_exponents: ArrayLike | None = None,
                  factorizer: Callable[[sp.csr_matrix], Any] | None = None,
@@ -296,8 +341,14 @@ def design_sweep(operator: AffineOperator, rhs: np.ndarray, frequencies_hz: Arra
         As for :func:`~vibroacoustic.solve.reduced.reduced_sweep`.
     training_count : int, optional
         Output frequencies per design in the training set (spread evenly,
-        :func:`training_frequencies`); the greedy evaluates ``n_d training_count``
-        samples after each expansion sample.
+        :func:`training_frequencies`).
+    training_designs : int, optional
+        Designs the greedy trains on (default 8; ``None``: all): the first is the
+        middle design, each next the farthest from those chosen in the logarithms of the
+        term scales. When the indicator meets ``tol`` on them, the other designs are
+        checked at the training frequencies, and the worst, if it misses ``tol``, joins
+        the training designs and the greedy goes on; the result meets ``tol`` (or its
+        floor) on every design at every training frequency.
     term_exponents : array_like, shape (n_p, Q), optional
         Exponent of each design parameter in each term's scale (module docstring); given,
         every expansion sample adds the moment vectors' sensitivities to the parameters
@@ -335,7 +386,7 @@ def design_sweep(operator: AffineOperator, rhs: np.ndarray, frequencies_hz: Arra
             operator, b, freqs, scales, tol=tol, n_moments=n_moments,
             max_points=int(max_points), backend=backend, sketch_size=sketch_size, seed=seed,
             training_count=int(training_count), output_rows=rows, factorizer=factorizer,
-            term_exponents=exponents)
+            term_exponents=exponents, training_designs=training_designs)
         store = _open_checkpoint(checkpoint, fp, {"n": n, "n_designs": int(scales.shape[0]),
                                                   "n_frequencies": int(freqs.size),
                                                   "what": "design_sweep state"})
@@ -363,7 +414,9 @@ def design_sweep(operator: AffineOperator, rhs: np.ndarray, frequencies_hz: Arra
     resumed = len(log["points"])
     earlier_s = float(log["elapsed_s"])
     points, history = log["points"], log["history"]
-    sample = (scales.shape[0] // 2, centre)
+    active = (_spread_designs(scales, training_designs) if state is None
+              else [int(d) for d in np.asarray(state["active"]).reshape(-1)])
+    sample = (active[0], centre)
     fresh = resumed == 0
     floor = False
     worst_value = np.inf
@@ -393,36 +446,41 @@ def design_sweep(operator: AffineOperator, rhs: np.ndarray, frequencies_hz: Arra
             log["added"] = projection.extend(vectors)
             points.append((float(design), float(omega_p)))
         tick = time.perf_counter()
-        worst_value, worst = -np.inf, (0, 0)
-        for d in range(scales.shape[0]):
-            _, indicator = _solve_design(projection, theta[train] * scales[d], rows)
-            i = int(np.argmax(indicator))
-            if indicator[i] > worst_value:
-                worst_value, worst = float(indicator[i]), (d, int(train[i]))
+        worst_value, worst = _worst(projection, theta, train, scales, active, rows)
+        validated = False
+        if worst_value <= tol or _at_a_point(worst, omegas, points) or log["added"] == 0:
+            # met (or at the floor) on the training designs: check the others once
+            rest = [d for d in range(scales.shape[0]) if d not in active]
+            if rest:
+                validated = True
+                value, where = _worst(projection, theta, train, scales, rest, rows)
+                if value > tol:
+                    active.append(where[0])       # that design trains from now on
+                    worst_value, worst = value, where
         log["training_s"] += time.perf_counter() - tick
         if fresh:
             history.append(worst_value)
             if store is not None:
                 log["elapsed_s"] = earlier_s + time.perf_counter() - start
                 store.save("state", {**projection.state(), **log,
-                                     "points": np.asarray(points, dtype=float)})
+                                     "points": np.asarray(points, dtype=float),
+                                     "active": np.asarray(active, dtype=np.int64)})
         message = (f"expansion sample {len(points)} (design {int(points[-1][0])}, "
                    f"{points[-1][1] / (2 * np.pi):.6g} Hz)"
                    f"{'' if fresh else ' (from the checkpoint)'}: +{log['added']} vectors "
                    f"(basis {projection.size}), max indicator {worst_value:.3g} at design "
-                   f"{worst[0]}, {freqs[worst[1]]:.6g} Hz")
+                   f"{worst[0]}, {freqs[worst[1]]:.6g} Hz ({len(active)} training designs"
+                   f"{', the others checked' if validated else ''})")
         fresh = True
         logger.log(logging.DEBUG if progress is not None else logging.INFO, message)
         if progress is not None:
             progress(message)
         if worst_value <= tol or len(points) >= max_points:
             break
-        sample = (worst[0], float(omegas[worst[1]]))
-        if log["added"] == 0 or any(d == sample[0] and np.isclose(w, sample[1], rtol=1e-9,
-                                                                  atol=0.0)
-                                    for d, w in points):
+        if _at_a_point(worst, omegas, points) or log["added"] == 0:
             floor = True  # the worst sample is an expansion sample already: rounding floor
             break
+        sample = (worst[0], float(omegas[worst[1]]))
     wall = earlier_s + time.perf_counter() - start
     factor_times = log["factor_times"]
     converged = bool(worst_value <= tol)
@@ -432,7 +490,7 @@ def design_sweep(operator: AffineOperator, rhs: np.ndarray, frequencies_hz: Arra
         "tol": tol, "n_moments": n_moments, "max_points": max_points,
         "n_designs": int(scales.shape[0]), "n_frequencies": int(freqs.size),
         "training_frequencies": int(train.size),
-        "training_samples": int(train.size * scales.shape[0]),
+        "training_designs": [int(d) for d in active],
         "n": n, "basis_size": projection.size, "basis_bytes": int(projection.basis.nbytes),
         "expansion": [{"design": int(d), "hz": w / (2 * np.pi)} for d, w in points],
         "factorizations": len(points), "solves": int(log["solves"]),
