@@ -127,6 +127,28 @@ def test_violations_name_the_limit(constraints):
         ConstraintLimits(max_sag_m=-1)
 
 
+def test_single_stage_condenses_the_aluminium_ring_too():
+    """In single_stage ring 2 is aluminium but still mixed u-p, its pressure block in the
+    constant term: the sag equals the direct static solve (1e-6) there as well. The reduced
+    static residual stops at its rounding floor, 6e-6 (the aluminium ring's condensed bulk
+    stiffness is about 5000 times the rubber's), hence the residual's bound of 1e-4."""
+    sweep = GliderSweep(("none", "single_stage"), medium="vacuum", drives=("x",))
+    designs = [RingDesign((50.0, 60.0)), RingDesign((80.0, 60.0))]
+    result = isolator_constraints(sweep, "single_stage", designs)
+    assert result.metadata["max_relative_residual"] < 1e-4
+    materials = sweep.materials["single_stage"]
+    design = sweep.structure.design_operator(("ring1",), materials)
+    factor = modulus_factor(designs[1].hardness[0], 0.0, materials["ring1"])
+    free = _held_dofs(sweep)
+    stiffness = design.at({"ring1": factor}).submatrix(free, free)(0.0).real
+    load = sweep.structure.gravity_load(GRAVITY * np.eye(3)[2], materials=materials)[free]
+    u = np.real(factorize(stiffness).solve(load))
+    b = sweep.structure.gravity_load(np.eye(3)[2], parts=[names.POWER_MODULE],
+                                     materials=materials)
+    assert result.sag_m[(names.POWER_MODULE, "vertical")][1] == pytest.approx(
+        (b[free] @ u) / b.sum(), rel=1e-6)
+
+
 def test_unisolated_configuration_is_refused(sweep):
     with pytest.raises(ValueError, match="configuration='none' is not allowed"):
         isolator_constraints(sweep, "none", DESIGNS)

@@ -280,8 +280,9 @@ def _orthonormal(basis: np.ndarray, vectors: np.ndarray) -> np.ndarray:
 class _Condensed:
     """The held structure's operator with the rings' pressure condensed:
     ``K_c = K_uu - sum_r K_up,r K_pp,r^-1 K_pu,r``, where ring ``r``'s pressure block
-    ``K_pp,r = w_r P_r`` is one term (``w_r = f_r(omega) s_r``,
-    :class:`~vibroacoustic.system.design.DesignOperator`) and the couplings ``K_up, K_pu``
+    ``K_pp,r = w_r P_r`` lies in one term (``w_r = f_r(omega) s_r``: a designable ring's own,
+    :class:`~vibroacoustic.system.design.DesignOperator`; a ring not designed lies in the
+    constant term) and the couplings ``K_up, K_pu``
     lie in terms of constant coefficient and scale 1 (the mixed form's ``int p div v``): a
     displacement-only form, positive definite, that a Ritz basis of displacements projects
     without the saddle point's spurious modes."""
@@ -310,11 +311,21 @@ class _Condensed:
                                              coupling).astype(float))
         self.coupling = chosen[p][:, self.u]                                     # K_pu
         self.coupling_up = chosen[self.u][:, p]
-        # each ring's pressure rows and its block's factorisation
+        # every term's pressure block (a designable ring's own term; a ring that is not
+        # designed, e.g. the aluminium ring 2 of single_stage, in the constant term), its
+        # rows and its factorisation; the blocks must not share rows
         self.rings = []
-        for q in self.pressure_terms:
+        taken = np.zeros(int(p.sum()), dtype=bool)
+        for q in [*self.pressure_terms, *self.stiff_terms]:
             block = operator.matrices[q][p][:, p].tocsr()
+            if block.nnz == 0:
+                continue
             rows = np.flatnonzero(np.diff(block.indptr))
+            if taken[rows].any():
+                raise ValueError(f"term {operator.coefficients[q].name!r} has pressure rows "
+                                 "of another term's block: the condensation needs each "
+                                 "mixed part's pressure block in one term")
+            taken[rows] = True
             self.rings.append((q, rows, scipy.sparse.linalg.splu(
                 block[rows][:, rows].tocsc().astype(complex))))
 
