@@ -221,8 +221,14 @@ def write_design_study(study: DesignStudy,
         for quantity in _quantities(study):
             loss = study.band_insertion_loss_db(c, quantity, lo, hi)
             for k, drive in enumerate(study.drives):
-                order = [int(i) for i in np.argsort(loss[:, k], kind="stable")
-                         if not broken[int(i)]][:best]
+                order, seen = [], set()
+                for i in np.argsort(loss[:, k], kind="stable"):
+                    # designs solved as one (single_stage: ring 2 not designed) listed once
+                    key = study.accel[c][int(i)].tobytes()
+                    if not broken[int(i)] and key not in seen:
+                        seen.add(key)
+                        order.append(int(i))
+                order = order[:best]
                 ranking[c][f"{quantity}_{drive}"] = [
                     {"design": study.designs[i].label, "band_insertion_loss_db":
                      round(float(loss[i, k]), 4)} for i in order]
