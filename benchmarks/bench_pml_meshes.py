@@ -53,7 +53,7 @@ from geometry.spheres import (  # noqa: E402
     sphere_normal_from,
 )
 from meshes import straighten  # noqa: E402
-from test_pml_meshes import _velocity  # noqa: E402
+from test_pml_meshes import _surface_pressure_db, _velocity  # noqa: E402
 from vibroacoustic.materials import AIR, WATER  # noqa: E402
 from vibroacoustic.mesh.loader import load_mesh  # noqa: E402
 from vibroacoustic.physics.acoustics import PMLProfile  # noqa: E402
@@ -93,21 +93,6 @@ def mesh_of(kind: str, folder: Path, size: float = 0.03):
 def box_layer(kind: str) -> float:
     """The box layer's thickness of a ``box-...`` kind, m."""
     return 0.2 if kind.endswith("-L0.2") else L
-
-
-def surface_pressure_db(model, p, n: int, omega: float) -> float:
-    """``10 log10(oint |p|^2 dS / oint |p_exact|^2 dS)`` on the wet sphere (``p_exact`` at
-    ``r = a`` in each quadrature point's direction)."""
-    fb = model.facet_basis(names.WET_SURFACE)
-    x = np.asarray(fb.global_coordinates())
-    theta = np.arccos(np.clip(x[2] / np.linalg.norm(x, axis=0), -1.0, 1.0))
-    exact = radiating_sphere_pressure(A, theta, n=n, radius=A, omega=omega,
-                                      density=model.fluid.density,
-                                      sound_speed=model.fluid.sound_speed)
-    got = np.asarray(fb.interpolate(p))
-    weights = np.asarray(fb.dx)
-    return float(10 * np.log10(np.sum(weights * abs(got) ** 2)
-                               / np.sum(weights * abs(exact) ** 2)))
 
 
 def fluid_l2_error(model, p, n: int, omega: float) -> float:
@@ -151,7 +136,7 @@ def errors_db(mesh, fluid, box: float | None = None) -> list[str]:
             out_db = ("-" if outgoing is None
                       else f"{10 * np.log10(outgoing.power(p, omega) / exact):+.3f}")
             out.append(f"  n={n} {f:6g} Hz: out {out_db} wet {wet} "
-                       f"p {surface_pressure_db(model, p, n, omega):+.3f} "
+                       f"p {_surface_pressure_db(model, p, n, omega):+.3f} "
                        f"L2 {fluid_l2_error(model, p, n, omega):.1e}")
     return out
 

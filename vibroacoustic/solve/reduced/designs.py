@@ -60,9 +60,10 @@ from ...system.affine import AffineOperator
 from ..direct import factorize
 from .krylov import _solve_block, moment_basis
 from .products import sparse_times
-from .projection import Projection, row_scaling, unknown_scaling
+from .projection import Projection, row_scaling
 from .sketch import sparse_sign_embedding
-from .sweep import _check_rhs, _open_checkpoint, _output_weighted
+from .sweep import (_check_output_rows, _check_rhs, _open_checkpoint, _output_weighted,
+                    scaled_system)
 
 __all__ = ["DesignSweepResult", "design_sweep", "design_sweep_fingerprint",
            "training_frequencies"]
@@ -374,12 +375,7 @@ def design_sweep(operator: AffineOperator, rhs: np.ndarray, frequencies_hz: Arra
     n = operator.shape[0]
     b = _check_rhs(rhs, operator.shape)
     train = training_frequencies(training_count, freqs.size)
-    rows = None
-    if output_rows is not None:
-        rows = np.unique(np.asarray(output_rows, dtype=np.int64))
-        if rows.size == 0 or rows[0] < 0 or rows[-1] >= n:
-            raise ValueError(f"output_rows must be a non-empty set of indices in [0, {n}), "
-                             f"got {rows.size} indices spanning {rows[:1]}..{rows[-1:]}")
+    rows = _check_output_rows(output_rows, n)
     store = None
     if checkpoint is not None:
         fp = design_sweep_fingerprint(
@@ -395,9 +391,7 @@ def design_sweep(operator: AffineOperator, rhs: np.ndarray, frequencies_hz: Arra
     centre = 0.5 * (lo + hi)
     radius = max(0.5 * (hi - lo), 0.05 * hi)
     # The scalings of reduced_sweep, from the reference design at the band's centre.
-    unknown_scale = unknown_scaling(operator(centre))
-    operator = operator.scaled(unknown_scale, unknown_scale)
-    b = unknown_scale * b if b.ndim == 1 else unknown_scale[:, None] * b
+    unknown_scale, operator, b = scaled_system(operator, b, centre)
     projection = Projection(operator, b, row_scaling(operator(centre)),
                             sparse_sign_embedding(n, min(sketch_size, n), seed=seed))
     theta = np.array([operator.coefficient_values(float(w)) for w in omegas])

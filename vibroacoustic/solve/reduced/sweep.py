@@ -258,12 +258,7 @@ def reduced_sweep(operator: AffineOperator, rhs: np.ndarray,
         raise ValueError(f"max_points={max_points!r} is not allowed: must be an integer >= 1")
     n = operator.shape[0]
     b = _check_rhs(rhs, operator.shape)
-    rows = None
-    if output_rows is not None:
-        rows = np.unique(np.asarray(output_rows, dtype=np.int64))
-        if rows.size == 0 or rows[0] < 0 or rows[-1] >= n:
-            raise ValueError(f"output_rows must be a non-empty set of indices in [0, {n}), "
-                             f"got {rows.size} indices spanning {rows[:1]}..{rows[-1:]}")
+    rows = _check_output_rows(output_rows, n)
     store = None
     if checkpoint is not None:
         fp = reduced_sweep_fingerprint(
@@ -276,12 +271,7 @@ def reduced_sweep(operator: AffineOperator, rhs: np.ndarray,
     lo, hi = float(omegas.min()), float(omegas.max())
     centre = 0.5 * (lo + hi)
     radius = max(0.5 * (hi - lo), 0.05 * hi)
-    # Unknowns of different kinds (displacement in m, pressure in Pa) differ by many
-    # orders of magnitude: orthonormalise and project the symmetrically scaled system
-    # (D A D) z = D b, x = D z, with D = |diag A(centre)|^(-1/2).
-    unknown_scale = unknown_scaling(operator(centre))
-    operator = operator.scaled(unknown_scale, unknown_scale)
-    b = unknown_scale * b if b.ndim == 1 else unknown_scale[:, None] * b
+    unknown_scale, operator, b = scaled_system(operator, b, centre)
     row_scale = row_scaling(operator(centre))
     projection = Projection(operator, b, row_scale,
                              sparse_sign_embedding(n, min(sketch_size, n), seed=seed))
@@ -383,6 +373,28 @@ def reduced_sweep(operator: AffineOperator, rhs: np.ndarray,
                               indicator,
                               [p / (2 * np.pi) for p in points], list(history), converged,
                               metadata, per_rhs if b.ndim == 2 else None)
+
+
+def scaled_system(operator: AffineOperator, rhs: np.ndarray, omega: float
+                  ) -> tuple[np.ndarray, AffineOperator, np.ndarray]:
+    """``D``, ``D A D`` and ``D b`` with ``D = |diag A(omega)|^(-1/2)``: unknowns of different
+    kinds (displacement in m, pressure in Pa) differ by many orders of magnitude, so the
+    sweeps orthonormalise and project the symmetrically scaled system ``(D A D) z = D b``,
+    ``x = D z``."""
+    scale = unknown_scaling(operator(omega))
+    b = scale * rhs if rhs.ndim == 1 else scale[:, None] * rhs
+    return scale, operator.scaled(scale, scale), b
+
+
+def _check_output_rows(output_rows: Sequence[int] | None, n: int) -> np.ndarray | None:
+    """``output_rows`` as sorted unique indices in ``[0, n)`` (``None`` stays ``None``)."""
+    if output_rows is None:
+        return None
+    rows = np.unique(np.asarray(output_rows, dtype=np.int64))
+    if rows.size == 0 or rows[0] < 0 or rows[-1] >= n:
+        raise ValueError(f"output_rows must be a non-empty set of indices in [0, {n}), "
+                         f"got {rows.size} indices spanning {rows[:1]}..{rows[-1:]}")
+    return rows
 
 
 def _check_rhs(rhs: ArrayLike, shape: tuple[int, ...]) -> np.ndarray:
