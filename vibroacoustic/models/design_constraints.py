@@ -214,7 +214,8 @@ def isolator_constraints(sweep: GliderSweep, configuration: str,
         if worst_residual <= tol or len(points) >= max_points or worst in points:
             break  # met, out of points, or the worst design is expanded: rounding floor
         # The full (u, p) static system of that design: its responses to the six inertial
-        # loads, their sensitivities to each ring's modulus and K^-1 M of each.
+        # loads, their Krylov vectors (K^-1 M)^j x and their sensitivities to each ring's
+        # modulus.
         weights = static_full * scales[worst]
         lu = factorize(_weighted(operator, weights).real)
         factor_times.append(lu.factor_time_s)
@@ -269,6 +270,10 @@ def _weighted(operator: AffineOperator, weights: np.ndarray) -> sp.csr_matrix:
 
 
 def _orthonormal(basis: np.ndarray, vectors: np.ndarray) -> np.ndarray:
+    """``basis`` with the directions of ``vectors`` it lacks, orthonormal; each vector is
+    taken at unit length first (a response and its sensitivity differ by orders of
+    magnitude, and a direction is dropped by its length against the longest)."""
+    vectors = vectors / np.maximum(np.linalg.norm(vectors, axis=0), np.finfo(float).tiny)
     for _ in range(2):
         if basis.shape[1]:
             vectors = vectors - basis @ (basis.T @ vectors)
