@@ -216,3 +216,10 @@ def test_designs_outside_the_training_set_are_checked_and_join_it():
         i = int(np.argmax(indicator))
         exact = _direct(operator, rhs, scales, d, i)[-1]
         assert abs(result.basis[-1] @ coords[:, i] - exact) <= 1e-4 * abs(exact)
+
+
+@pytest.mark.parametrize("count", [0, "8", True])
+def test_bad_training_designs_are_refused_by_name(count):
+    operator, rhs = _bar()
+    with pytest.raises(ValueError, match="training_designs="):
+        design_sweep(operator, rhs, FREQ_HZ, _designs(), training_designs=count)

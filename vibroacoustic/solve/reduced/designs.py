@@ -231,12 +231,12 @@ def _spread_designs(scales: np.ndarray, count: int | None) -> list[int]:
     """The middle design, then each design farthest (in ``log`` of the term scales, modulus
     and phase) from those chosen, ``count`` in all (every design for ``None``)."""
     n = scales.shape[0]
-    if count is None or count >= n:
-        order = [n // 2] + [d for d in range(n) if d != n // 2]
-        return order
-    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
+    if count is not None and (isinstance(count, bool) or not isinstance(count, (int, np.integer))
+                              or count < 1):
         raise ValueError(f"training_designs={count!r} is not allowed: must be an integer >= 1 "
                          "or None")
+    if count is None or count >= n:
+        return [n // 2] + [d for d in range(n) if d != n // 2]
     logs = np.log(scales)
     points = np.column_stack([logs.real, logs.imag])
     chosen = [n // 2]
