@@ -24,7 +24,6 @@ a`` gives the isolator modes (checked against a direct eigensolution in the test
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 import time
 from collections.abc import Sequence
@@ -40,7 +39,7 @@ from geometry import names
 
 from ..solve.direct import factorize
 from ..system.affine import AffineOperator
-from .designs import RingDesign, modulus_factor
+from .designs import RingDesign
 from .isolation import ISOLATION_CONFIGURATIONS
 
 if TYPE_CHECKING:
@@ -184,16 +183,10 @@ def isolator_constraints(sweep: GliderSweep, configuration: str,
     design = sweep.structure.design_operator(rings, materials)
     free = _held_dofs(sweep)
     operator = design.operator.submatrix(free, free)
-    ring_index = {ring: i for i, ring in enumerate(ISOLATION_CONFIGURATIONS["two_stage"])}
-    real_rubber = {ring: _static(materials[ring]) for ring in rings}
-    scales = np.array([design.term_scales({
-        ring: modulus_factor(d.hardness[ring_index[ring]], 0.0, real_rubber[ring])
-        for ring in rings}).real for d in designs])
-    exponents = np.zeros((len(rings), len(operator.matrices)))
-    for j, ring in enumerate(rings):
-        exponents[j, design.modulus_terms[ring]] = 1.0
-        if ring in design.pressure_terms:
-            exponents[j, design.pressure_terms[ring]] = -1.0
+    rubber = {ring: materials[ring] for ring in rings}
+    scales = np.array([design.term_scales(d.modulus_factors(rubber, static=True)).real
+                       for d in designs])
+    exponents = design.term_exponents(rings)
     condensed = _Condensed(operator, free >= sweep.structure.basis.N,
                            [design.pressure_terms[r] for r in rings if r in design.pressure_terms])
     # the inertial loads of the whole mesh's mass (the rows at the held frame's nodes
@@ -253,11 +246,6 @@ def isolator_constraints(sweep: GliderSweep, configuration: str,
                 "%.2g", configuration, len(designs), len(points), basis.shape[1],
                 worst_residual)
     return IsolatorConstraints(designs, configuration, sag, first, metadata)
-
-
-def _static(material):
-    """The rubber with its loss factor removed (static modulus)."""
-    return dataclasses.replace(material, loss_factor=0.0)
 
 
 def _weighted(operator: AffineOperator, weights: np.ndarray) -> sp.csr_matrix:

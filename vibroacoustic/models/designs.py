@@ -24,15 +24,18 @@ of every design, configuration, drive and frequency, with the unisolated glider
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import logging
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from geometry import names
 
 from ..checkpoint import CheckpointStore
 from ..conventions import insertion_loss_db
@@ -84,6 +87,17 @@ class RingDesign:
         object.__setattr__(self, "hardness", tuple(float(h) for h in self.hardness))
         object.__setattr__(self, "loss_factor", tuple(float(e) for e in self.loss_factor))
 
+    def modulus_factors(self, rubber: Mapping[str, SolidMaterial], *, static: bool = False
+                        ) -> dict[str, complex]:
+        """:func:`modulus_factor` of each ring in ``rubber`` (ring name to the sweep's
+        rubber there); ``static``: without the loss factors (the static modulus)."""
+        out = {}
+        for ring, reference in rubber.items():
+            i = names.ISOLATOR_VOLUMES.index(ring)
+            out[ring] = (modulus_factor(self.hardness[i], 0.0, _lossless(reference)) if static
+                         else modulus_factor(self.hardness[i], self.loss_factor[i], reference))
+        return out
+
     @property
     def label(self) -> str:
         """E.g. ``HS 60/70, eta 0/0.1``."""
@@ -101,6 +115,10 @@ def design_grid(hardness1: Sequence[float], hardness2: Sequence[float] | None = 
                          "value")
     return [RingDesign((h1, h2), (eta, eta))
             for eta, h1, h2 in itertools.product(loss_factors, hardness1, second)]
+
+
+def _lossless(material: SolidMaterial) -> SolidMaterial:
+    return dataclasses.replace(material, loss_factor=0.0)
 
 
 def modulus_factor(hardness: float, loss_factor: float, reference: SolidMaterial) -> complex:
@@ -271,15 +289,8 @@ def sweep_designs(sweep: GliderSweep, designs: Sequence[RingDesign],
         rings = ISOLATION_CONFIGURATIONS[configuration]
         operator = _design_operator(sweep, configuration, rings)
         rubber = {ring: sweep.materials[configuration][ring] for ring in rings}
-        ring_index = {ring: i for i, ring in enumerate(ISOLATION_CONFIGURATIONS["two_stage"])}
-        scales = np.array([operator.term_scales({
-            ring: modulus_factor(d.hardness[ring_index[ring]], d.loss_factor[ring_index[ring]],
-                                 rubber[ring]) for ring in rings}) for d in designs])
-        exponents = np.zeros((len(rings), len(operator.operator.matrices)))
-        for j, ring in enumerate(rings):
-            exponents[j, operator.modulus_terms[ring]] = 1.0
-            if ring in operator.pressure_terms:
-                exponents[j, operator.pressure_terms[ring]] = -1.0
+        scales = np.array([operator.term_scales(d.modulus_factors(rubber)) for d in designs])
+        exponents = operator.term_exponents(rings)
         unique, which = np.unique(scales, axis=0, return_inverse=True)
         which = np.asarray(which).reshape(-1)
         problem = sweep.problem(configuration)

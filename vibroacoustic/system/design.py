@@ -24,7 +24,7 @@ the same matrices for every design and only the term scales changing
 from __future__ import annotations
 
 import numbers
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -75,6 +75,20 @@ class DesignOperator:
             if name in self.pressure_terms:
                 scales[self.pressure_terms[name]] /= s
         return scales
+
+    def term_exponents(self, parts: Sequence[str]) -> np.ndarray:
+        """The exponent of each part's modulus factor in each term's scale, shape
+        ``(len(parts), terms)``: 1 on its stiffness term, -1 on its pressure term (the
+        ``term_exponents`` of :func:`~vibroacoustic.solve.reduced.design_sweep`)."""
+        exponents = np.zeros((len(parts), len(self.operator.matrices)))
+        for j, name in enumerate(parts):
+            if name not in self.modulus_terms:
+                raise ValueError(f"parts[{j}]={name!r} is not allowed: the designable parts "
+                                 f"are {sorted(self.modulus_terms)}")
+            exponents[j, self.modulus_terms[name]] = 1.0
+            if name in self.pressure_terms:
+                exponents[j, self.pressure_terms[name]] = -1.0
+        return exponents
 
     def at(self, factors: Mapping[str, complex]) -> AffineOperator:
         """``A(omega; s)``: the operator of the design with modulus ``factors``."""
