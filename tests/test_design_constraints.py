@@ -24,6 +24,10 @@ from vibroacoustic.models.designs import RingDesign, design_grid, modulus_factor
 from vibroacoustic.models.glider import GliderSweep
 from vibroacoustic.solve.direct import factorize
 
+#: One worker runs this module's tests: its module fixtures are built once, not once
+#: per worker.
+pytestmark = pytest.mark.xdist_group("design_constraints")
+
 DESIGNS = design_grid([40, 60, 90])
 
 

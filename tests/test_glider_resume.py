@@ -27,6 +27,10 @@ import pytest
 import vibroacoustic.solve.reduced.sweep as reduced_module
 from vibroacoustic.models.glider import GliderSweep
 
+#: One worker runs this module's tests: its module fixtures are built once, not once
+#: per worker.
+pytestmark = pytest.mark.xdist_group("glider_resume")
+
 FREQS = np.linspace(100.0, 700.0, 8)
 
 

@@ -42,6 +42,10 @@ import vibroacoustic.models.glider as glider_sweep
 from vibroacoustic.models.glider import CONFIGURATIONS, GliderSweep
 from vibroacoustic.materials import WATER
 
+#: One worker runs this module's tests: its module fixtures are built once, not once
+#: per worker.
+pytestmark = pytest.mark.xdist_group("glider_sweep")
+
 VACUUM_HZ = (10.0, 500.0, 1000.0)
 
 

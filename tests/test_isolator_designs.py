@@ -20,6 +20,10 @@ from vibroacoustic.models.glider import GliderSweep
 from vibroacoustic.models.designs import RingDesign, design_grid, modulus_factor, sweep_designs
 from vibroacoustic.solve.direct import factorize
 
+#: One worker runs this module's tests: its module fixtures are built once, not once
+#: per worker.
+pytestmark = pytest.mark.xdist_group("isolator_designs")
+
 FREQ_HZ = np.linspace(20.0, 700.0, 24)
 DESIGNS = [RingDesign((40.0, 40.0)), RingDesign((60.0, 85.0), (0.1, 0.0)),
            RingDesign((90.0, 50.0)), RingDesign((90.0, 60.0))]
