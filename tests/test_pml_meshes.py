@@ -146,28 +146,25 @@ def test_map_and_termination_see_flat_faces(straight_layered):
     assert 8 <= model.pml_stretch.nodes.size <= 24
 
 
-def _unstructured_models(path, straight_pml=False):
+def _unstructured_mesh(path, straight_pml=False):
     build_unstructured_sphere_mesh(path, radius=A, fluid_radius=R, pml_thickness=L,
                                    size=0.03, surface_size=0.02)
     mesh = load_mesh(path, normal_from=sphere_normal_from())
-    if straight_pml:
-        mesh = straighten(mesh, [names.PML])
-    return _model(mesh, WATER), _model(mesh, AIR)
+    return straighten(mesh, [names.PML]) if straight_pml else mesh
 
 
 def test_unstructured_layer_at_low_frequency(tmp_path):
-    """gmsh's unstructured tetrahedra through the PML (three across it), water, at the two
-    hardest points of the table in docs/pml.md: the dipole at 100 Hz and the quadrupole at 1
-    kHz. The radiated (outgoing-wave) power and the wet-surface pressure are within 0.05 dB
-    of the closed forms (measured: -0.003 / -0.008 dB and -0.010 / -0.020 dB), while the
-    wet-surface power is -2.4 and -0.42 dB off: at ``ka`` 0.04 and 0.42 it amplifies what
-    the three elements across the layer reflect (a standing field of ~1e-3 of the
-    pressure) by ``2 / (ka)^3`` and ``(ka)^-5``. The layer is still passive there."""
-    water, _ = _unstructured_models(tmp_path / "unstructured.msh")
-    for n, f in ((1, 100.0), (2, 1000.0)):
-        wet, radiated, pressure = _errors_db(water, (n,), f)[n]
-        assert abs(radiated) < 0.05 and abs(pressure) < 0.05, (n, f, wet, radiated, pressure)
-        assert -3.0 < wet < 0.0, (n, f, wet)
+    """gmsh's unstructured tetrahedra through the PML (three across it), water, at the
+    hardest point of the table in docs/pml.md: the dipole at 100 Hz (``ka`` = 0.04). The
+    radiated (outgoing-wave) power and the wet-surface pressure are within 0.05 dB of the
+    closed forms (measured: -0.003 and -0.010 dB), while the wet-surface power is -2.4 dB
+    off: it amplifies what the three elements across the layer reflect (a standing field of
+    ~1e-3 of the pressure) by ``2 / (ka)^3``. The layer is still passive there. The slow
+    test below runs the whole table."""
+    water = _model(_unstructured_mesh(tmp_path / "unstructured.msh"), WATER)
+    wet, radiated, pressure = _errors_db(water, (1,), 100.0)[1]
+    assert abs(radiated) < 0.05 and abs(pressure) < 0.05, (wet, radiated, pressure)
+    assert -3.0 < wet < 0.0, wet
 
 
 # (medium, mode, frequencies): the cases of docs/pml.md.
@@ -187,8 +184,8 @@ def test_unstructured_layers(tmp_path, straight_pml):
     at 2 kHz the 0.03 m elements are 5.7 to the wavelength and the bounds are 0.1 dB
     (measured there for the monopole: +0.065 dB radiated, +0.068 dB pressure, +0.028 dB
     wet-surface power; the error falls as the mesh is refined, docs/pml.md)."""
-    water, air = _unstructured_models(tmp_path / "unstructured.msh", straight_pml)
-    models = {"water": water, "air": air}
+    mesh = _unstructured_mesh(tmp_path / "unstructured.msh", straight_pml)
+    models = {"water": _model(mesh, WATER), "air": _model(mesh, AIR)}
     for medium, n, freqs in UNSTRUCTURED_CASES:
         model = models[medium]
         for f in freqs:

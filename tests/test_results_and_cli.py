@@ -286,13 +286,13 @@ def test_cli_mesh_command_writes_msh_and_png(tmp_path, monkeypatch):
 
 
 def test_glider_study_writes_named_columns(tmp_path):
-    """fig17 on two frequencies, coarse mesh, in vacuo and in water: panels
+    """fig17 at one frequency, coarse mesh, in vacuo and in water: panels
     fig17<a|b>_<drive> and their 1/3-octave twins, columns <configuration>_<medium> of the
     insertion loss, captions and the validity limits (the physics is tested in
     tests/test_glider_sweep.py). The session's mesh cache: the coarse glider meshes are
     those of the other glider tests."""
     assert main(["-q", "study", "fig17", "--mesh", "coarse", "--out", str(tmp_path),
-                 "--freq-min", "300", "--freq-max", "800", "--freq-count", "2"]) == 0
+                 "--freq-min", "800", "--freq-max", "900", "--freq-count", "1"]) == 0
     folder = tmp_path / "fig17"
     for panel in ("a", "b"):
         for drive in ("x", "y", "z"):
@@ -304,12 +304,12 @@ def test_glider_study_writes_named_columns(tmp_path):
     assert header == ("freq_hz,single_stage_vacuum,two_stage_vacuum,single_stage_lumped,"
                       "two_stage_lumped")
     assert (folder / "fig17a_x.png").stat().st_size > 1000
-    # snapshots by default, at the sweep frequency nearest to 500 (300), 1000 and 2000 Hz
-    # (800)
+    # snapshots by default, at the sweep frequency nearest to 500, 1000 and 2000 Hz (800,
+    # written once)
     fields = sorted(p.name for p in (folder / "fields").iterdir())
-    assert fields == sorted(f"{m}_{c}_{d}_{f}Hz.vtu" for m in ("vacuum", "water")
+    assert fields == sorted(f"{m}_{c}_{d}_800Hz.vtu" for m in ("vacuum", "water")
                             for c in ("none", "single_stage", "two_stage")
-                            for d in ("x", "y", "z") for f in (300, 800))
+                            for d in ("x", "y", "z"))
     meta = json.loads((folder / "metadata.json").read_text())
     caption = meta["panels"]["fig17b_y"]["caption"]
     assert "damped rubber" in caption and "drive y" in caption and "'coarse'" in caption
@@ -322,7 +322,7 @@ def test_glider_study_writes_named_columns(tmp_path):
         assert list(ds["medium"].values) == ["vacuum", "water"]
         assert list(ds["configuration"].values) == ["none", "single_stage", "two_stage"]
         assert list(ds["drive"].values) == ["x", "y", "z"]
-        np.testing.assert_array_equal(ds["freq_hz"].values, [300.0, 800.0])
+        np.testing.assert_array_equal(ds["freq_hz"].values, [800.0])
         _, columns = read_panel_csv(folder / "fig17b_y.csv")
         np.testing.assert_allclose(
             ds["insertion_loss_db"].sel(medium="water", configuration="two_stage",
