@@ -11,7 +11,7 @@ in one run:
   where the time goes (factorisations, training, evaluating every design);
 * :func:`vibroacoustic.models.design_constraints.isolator_constraints` per configuration;
 * direct solves of each design's own material at ``--check`` random (design, frequency)
-  samples and at the worst indicator, per configuration: the largest deviation of the wing
+  samples and at the largest indicator (its design and frequency), per configuration: the largest deviation of the wing
   acceleration, per drive, in dB;
 * the process's peak resident memory above the set-up.
 
@@ -65,14 +65,19 @@ def main(argv=None) -> None:
     parser.add_argument("--grid", type=int, default=4)
     parser.add_argument("--freq-count", type=int, default=1991)
     parser.add_argument("--drives", default="x,y,z")
-    parser.add_argument("--check", type=int, default=10)
+    parser.add_argument("--check", type=int, default=20)
+    parser.add_argument("--tol", type=float, default=1e-3,
+                        help="the greedy's indicator target (sweep_designs' tol)")
+    parser.add_argument("--n-moments", type=int, default=20)
+    parser.add_argument("--training-count", type=int, default=200)
     parser.add_argument("--out", type=Path, default=None)
     args = parser.parse_args(argv)
     freqs = np.linspace(10.0, 2000.0, args.freq_count)
     designs = design_grid(list(np.linspace(40.0, 90.0, args.grid)))
     drives = tuple(args.drives.split(","))
     record: dict = {"mesh": args.mesh, "medium": args.medium, "designs": len(designs),
-                    "frequencies": int(freqs.size), "drives": list(drives)}
+                    "frequencies": int(freqs.size), "drives": list(drives), "tol": args.tol,
+                    "n_moments": args.n_moments, "training_count": args.training_count}
     start = time.perf_counter()
     sweep = GliderSweep(medium=args.medium, sizing=args.mesh, drives=drives)
     record["setup_s"] = round(time.perf_counter() - start, 2)
@@ -85,7 +90,8 @@ def main(argv=None) -> None:
     record["factorisation_s"] = round(unit, 3)
     tick = time.perf_counter()
     with peak_memory(record, "designs_peak_bytes"):
-        study = sweep_designs(sweep, designs, freqs, progress=False)
+        study = sweep_designs(sweep, designs, freqs, progress=False, tol=args.tol,
+                              n_moments=args.n_moments, training_count=args.training_count)
     record["designs_s"] = round(time.perf_counter() - tick, 2)
     record["designs_fe"] = round(record["designs_s"] / unit, 2)
     record["reference_sweep"] = {k: study.metadata["reference_sweep"]["none"][k] for k in (
@@ -106,7 +112,8 @@ def main(argv=None) -> None:
         samples = [(int(rng.integers(len(designs))), int(rng.integers(freqs.size)))
                    for _ in range(args.check)]
         worst_design = int(np.argmax(study.indicator[c]))
-        samples.append((worst_design, int(freqs.size // 2)))
+        worst_hz = study.indicator_hz[c][worst_design]
+        samples.append((worst_design, int(np.argmin(np.abs(freqs - worst_hz)))))
         worst = np.zeros(len(drives))
         for d, i in samples:
             exact = direct_accel(sweep, c, designs[d], freqs[i])

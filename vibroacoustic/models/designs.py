@@ -145,6 +145,8 @@ class DesignStudy:
         The unisolated glider's (``reference_power`` ``None`` in vacuo).
     indicator : dict
         Configuration to each design's largest indicator over all frequencies, ``(n_d,)``.
+    indicator_hz : dict
+        Configuration to the frequency of each design's largest indicator, Hz, ``(n_d,)``.
     metadata : dict
     """
 
@@ -157,6 +159,7 @@ class DesignStudy:
     reference_accel: np.ndarray
     reference_power: np.ndarray | None
     indicator: dict[str, np.ndarray]
+    indicator_hz: dict[str, np.ndarray] = field(default_factory=dict)
     metadata: dict[str, Any] = field(default_factory=dict)
 
     def _values(self, configuration: str, quantity: str) -> tuple[np.ndarray, np.ndarray]:
@@ -284,6 +287,7 @@ def sweep_designs(sweep: GliderSweep, designs: Sequence[RingDesign],
     accel: dict[str, np.ndarray] = {}
     power: dict[str, np.ndarray] = {}
     indicator: dict[str, np.ndarray] = {}
+    indicator_hz: dict[str, np.ndarray] = {}
     runs: dict[str, Any] = {}
     for configuration in chosen:
         rings = ISOLATION_CONFIGURATIONS[configuration]
@@ -313,6 +317,7 @@ def sweep_designs(sweep: GliderSweep, designs: Sequence[RingDesign],
         evaluate = reduced_outputs(problem, result.basis)
         per_design = []
         worst = np.zeros(len(unique))
+        worst_hz = np.zeros(len(unique))
         tick = time.perf_counter()
         inner = tol / 1000 if nested_tol is None else nested_tol
         replaced = 0
@@ -325,7 +330,7 @@ def sweep_designs(sweep: GliderSweep, designs: Sequence[RingDesign],
             if missed.size and inner:
                 coords[..., missed], ind[missed] = result.solve(u, missed)
                 replaced += int(missed.size)
-            worst[u] = float(ind.max())
+            worst[u], worst_hz[u] = float(ind.max()), freqs[int(np.argmax(ind))]
             per_design.append(evaluate(coords, freqs))
         online_s = time.perf_counter() - tick
         k = len(sweep.drives)
@@ -335,6 +340,7 @@ def sweep_designs(sweep: GliderSweep, designs: Sequence[RingDesign],
             power[configuration] = np.stack([
                 np.asarray(o["power"], float).reshape(freqs.size, k) for o in per_design])[which]
         indicator[configuration] = worst[which]
+        indicator_hz[configuration] = worst_hz[which]
         runs[configuration] = {**result.metadata, "distinct_designs": int(len(unique)),
                                "nested_tol": inner, "frequencies_solved_on_the_shared_basis":
                                replaced,
@@ -349,4 +355,5 @@ def sweep_designs(sweep: GliderSweep, designs: Sequence[RingDesign],
                 "reference_sweep": reference.metadata.get("reduced")}
     return DesignStudy(designs, freqs, tuple(sweep.drives), sweep.medium, accel, power,
                        reference.accel[REFERENCE_CONFIGURATION],
-                       reference.power.get(REFERENCE_CONFIGURATION), indicator, metadata)
+                       reference.power.get(REFERENCE_CONFIGURATION), indicator,
+                       indicator_hz, metadata)
