@@ -17,7 +17,8 @@ import pytest
 
 from vibroacoustic.materials import shore_a_youngs_modulus
 from vibroacoustic.models.glider import GliderSweep
-from vibroacoustic.models.designs import RingDesign, design_grid, modulus_factor, sweep_designs
+from vibroacoustic.models.designs import (RingDesign, design_grid, frequency_bands,
+                                          modulus_factor, sweep_designs)
 from vibroacoustic.solve.direct import factorize
 
 #: One worker runs this module's tests: its module fixtures are built once, not once
@@ -34,9 +35,14 @@ def vacuum():
     return GliderSweep(("none", "two_stage"), medium="vacuum", drives=("x",))
 
 
+#: Two bands with a basis each (``bands``): below and above 300 Hz.
+BAND_EDGE_HZ = 300.0
+
+
 @pytest.fixture(scope="module")
 def study(vacuum):
-    return sweep_designs(vacuum, DESIGNS, FREQ_HZ, progress=False, n_moments=12)
+    return sweep_designs(vacuum, DESIGNS, FREQ_HZ, progress=False, n_moments=12,
+                         bands=[BAND_EDGE_HZ])
 
 
 def _direct_accel(sweep, configuration, design, frequency_hz):
@@ -54,8 +60,10 @@ def _direct_accel(sweep, configuration, design, frequency_hz):
     return np.asarray(problem.evaluate(x, omega)["accel"])
 
 
-@pytest.mark.parametrize("design, index", [(1, 14), (2, 21)])
+@pytest.mark.parametrize("design, index", [(0, 5), (1, 14), (2, 21)])
 def test_designs_equal_direct_solves_of_their_material(vacuum, study, design, index):
+    """Below the band edge (20-296 Hz, index 5: 168 Hz) and above it, each band on its own
+    basis."""
     got = study.accel["two_stage"][design, index]
     exact = _direct_accel(vacuum, "two_stage", DESIGNS[design], FREQ_HZ[index])
     assert np.max(np.abs(20 * np.log10(got / exact))) < 0.01, (got, exact)
@@ -89,6 +97,44 @@ def test_insertion_losses_and_the_best_designs(study):
     assert [loss for _, loss in ranked] == sorted(loss for _, loss in ranked)
     assert study.insertion_loss_db("two_stage").shape == (len(DESIGNS), FREQ_HZ.size, 1)
     assert study.metadata["design_sweeps"]["two_stage"]["max_indicator_all_frequencies"] < 1e-2
+
+
+def test_each_band_has_its_own_basis(study):
+    """Two bands, each expanded at its own frequencies; the configuration's counts are their
+    sums, and each design's largest indicator is found at a frequency of the study."""
+    run = study.metadata["design_sweeps"]["two_stage"]
+    assert [b["band_hz"] for b in run["bands"]] == [
+        [FREQ_HZ[0], FREQ_HZ[FREQ_HZ < BAND_EDGE_HZ][-1]],
+        [FREQ_HZ[FREQ_HZ >= BAND_EDGE_HZ][0], FREQ_HZ[-1]]]
+    for band in run["bands"]:
+        assert all(band["band_hz"][0] <= e["hz"] <= band["band_hz"][1]
+                   for e in band["expansion"]), band["expansion"]
+    assert run["factorizations"] == sum(b["factorizations"] for b in run["bands"])
+    assert run["basis_size"] == max(b["basis_size"] for b in run["bands"])
+    assert set(study.indicator_hz["two_stage"]) <= set(FREQ_HZ)
+    assert study.indicator["two_stage"].max() == run["max_indicator_all_frequencies"]
+
+
+def test_frequency_bands():
+    freqs = np.array([10.0, 20.0, 30.0, 40.0, 50.0])
+    assert [list(b) for b in frequency_bands(2, freqs)] == [[0, 1], [2, 3, 4]]
+    assert [list(b) for b in frequency_bands([20.0, 25.0], freqs)] == [[0], [1], [2, 3, 4]]
+    assert [list(b) for b in frequency_bands(1, freqs[::-1])] == [[0, 1, 2, 3, 4]]
+    # an empty band is left out
+    assert [list(b) for b in frequency_bands([11.0, 12.0], freqs)] == [[0], [1, 2, 3, 4]]
+
+
+@pytest.mark.parametrize("bands, match", [
+    (0, r"frequency_bands=0 is not allowed: a count must be >= 1"),
+    ([800.0], r"frequency_bands=\[800.0\] is not allowed: band edges must be increasing and "
+              r"between the lowest and the highest frequency \(20, 700 Hz\)"),
+    ([300.0, 200.0], r"band edges must be increasing"),
+    ("two", r"frequency_bands='two' is not allowed: must be a count or a sequence"),
+])
+def test_bad_bands_are_refused_before_any_solve(vacuum, monkeypatch, bands, match):
+    monkeypatch.setattr(type(vacuum), "run", lambda *a, **k: pytest.fail("solved"))
+    with pytest.raises(ValueError, match=match):
+        sweep_designs(vacuum, DESIGNS, FREQ_HZ, bands=bands)
 
 
 def test_modulus_factor_and_grid():

@@ -168,6 +168,9 @@ def build_parser() -> argparse.ArgumentParser:
     design.add_argument("--freq-min", type=float, default=10.0, metavar="HZ")
     design.add_argument("--freq-max", type=float, default=2000.0, metavar="HZ")
     design.add_argument("--freq-count", type=int, default=1991, metavar="N")
+    design.add_argument("--bands", type=int, default=1, metavar="N",
+                        help="frequency bands of equal width with a reduced basis each "
+                             "(default 1)")
     design.add_argument("--max-sag-mm", type=float, default=None, metavar="MM",
                         help="flag designs whose power module or battery sags more (mm)")
     design.add_argument("--min-resonance-hz", type=float, default=None, metavar="HZ",
@@ -185,10 +188,11 @@ def build_parser() -> argparse.ArgumentParser:
 def _explore_designs(args: argparse.Namespace) -> int:
     from .design_output import explore_designs
     from .models.design_constraints import ConstraintLimits
-    from .models.designs import design_grid
+    from .models.designs import design_grid, frequency_bands
     from .models.drives import check_drives
 
     freq_hz = _frequency_option(args)  # every option is checked before anything is written
+    frequency_bands(args.bands, freq_hz)
     designs = design_grid(args.hs1, args.hs2, args.loss)
     limits = ConstraintLimits(
         None if args.max_sag_mm is None else 1e-3 * args.max_sag_mm,
@@ -197,7 +201,7 @@ def _explore_designs(args: argparse.Namespace) -> int:
     with _log_file(args.out, args.verbose):
         explore_designs(
             designs, freq_hz, medium=args.medium, mesh=args.mesh, drives=drives,
-            configurations=args.configurations, limits=limits, out=args.out,
+            configurations=args.configurations, limits=limits, out=args.out, bands=args.bands,
             checkpoint_dir=args.checkpoint or args.out / "checkpoints",
             plots=not args.no_plots)
     print(args.out / "designs.csv")

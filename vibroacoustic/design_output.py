@@ -267,7 +267,8 @@ def explore_designs(designs: Sequence[RingDesign], frequencies_hz: Sequence[floa
                     configurations: Sequence[str] = ("single_stage", "two_stage"),
                     limits: ConstraintLimits | None = None, out: str | Path | None = None,
                     checkpoint_dir: str | Path | None = None, tol: float = 1e-3,
-                    plots: bool = True, progress: bool = True
+                    bands: int | Sequence[float] = 1, plots: bool = True,
+                    progress: bool = True
                     ) -> tuple[DesignStudy, dict[str, IsolatorConstraints]]:
     """Run the design explorer and (with ``out``) write its folder.
 
@@ -285,8 +286,11 @@ def explore_designs(designs: Sequence[RingDesign], frequencies_hz: Sequence[floa
         Output folder (:func:`write_design_study`).
     checkpoint_dir : path-like, optional
         Checkpoints of the reduced models (a killed run continues).
-    tol, plots, progress :
-        The reduced models' tolerance; heat maps; log lines.
+    tol, bands :
+        The reduced models' tolerance and frequency bands (:func:`sweep_designs
+        <vibroacoustic.models.designs.sweep_designs>`).
+    plots, progress :
+        Heat maps; log lines.
 
     Returns
     -------
@@ -297,7 +301,7 @@ def explore_designs(designs: Sequence[RingDesign], frequencies_hz: Sequence[floa
 
     start = time.perf_counter()
     sweep = GliderSweep(("none", *configurations), medium=medium, sizing=mesh, drives=drives)
-    study = sweep_designs(sweep, designs, frequencies_hz, tol=tol,
+    study = sweep_designs(sweep, designs, frequencies_hz, tol=tol, bands=bands,
                           checkpoint_dir=checkpoint_dir, progress=progress)
     constraints = {c: isolator_constraints(sweep, c, designs) for c in configurations}
     study.metadata["mesh_preset"] = mesh

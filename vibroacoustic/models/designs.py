@@ -48,7 +48,8 @@ from .isolation import ISOLATION_CONFIGURATIONS, REFERENCE_CONFIGURATION
 if TYPE_CHECKING:
     from .glider import GliderSweep
 
-__all__ = ["DesignStudy", "RingDesign", "design_grid", "modulus_factor", "sweep_designs"]
+__all__ = ["DesignStudy", "RingDesign", "design_grid", "frequency_bands", "modulus_factor",
+           "sweep_designs"]
 
 logger = logging.getLogger(__name__)
 
@@ -224,11 +225,50 @@ def _design_operator(sweep: GliderSweep, configuration: str,
                           full.modulus_terms, full.pressure_terms)
 
 
+def frequency_bands(bands: int | Sequence[float], freq_hz: np.ndarray) -> list[np.ndarray]:
+    """The frequencies of each of a design study's bands: indices into ``freq_hz``.
+
+    Parameters
+    ----------
+    bands : int or sequence of float
+        A count ``N >= 1``: ``N`` bands of equal width over ``[min, max]`` of ``freq_hz``;
+        or the edges between bands, Hz, increasing and inside that range. A band holds
+        the frequencies from its lower edge up to, not including, its upper one (the last
+        band includes the highest frequency); a band that holds none is left out.
+    freq_hz : ndarray
+        The study's frequencies, Hz, increasing.
+    """
+    lo, hi = float(freq_hz.min()), float(freq_hz.max())
+    if isinstance(bands, (int, np.integer)) and not isinstance(bands, bool):
+        if bands < 1:
+            raise ValueError(f"frequency_bands={bands!r} is not allowed: a count must be >= 1")
+        inner = np.linspace(lo, hi, int(bands) + 1)[1:-1]
+    else:
+        try:
+            inner = np.asarray(bands, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise ValueError(f"frequency_bands={bands!r} is not allowed: must be a count or "
+                             "a sequence of band edges, Hz") from None
+        if not np.all(np.isfinite(inner)) or np.any(np.diff(inner) <= 0) \
+                or np.any((inner <= lo) | (inner >= hi)):
+            raise ValueError(f"frequency_bands={bands!r} is not allowed: band edges must be "
+                             f"increasing and between the lowest and the highest frequency "
+                             f"({lo:g}, {hi:g} Hz)")
+    band = np.searchsorted(inner, freq_hz, side="right")
+    return [np.flatnonzero(band == b) for b in range(inner.size + 1) if np.any(band == b)]
+
+
+#: Counts of a configuration's band sweeps that add up over its bands.
+_SUMMED = ("factorizations", "solves", "wall_time_s", "training_time_s",
+           "evaluation_time_s", "frequencies_solved_on_the_shared_basis")
+
+
 def sweep_designs(sweep: GliderSweep, designs: Sequence[RingDesign],
                   frequencies_hz: Sequence[float] | np.ndarray, *,
                   configurations: Sequence[str] | None = None, tol: float = 1e-3,
                   n_moments: int = 20, max_points: int = 32, training_count: int = 200,
                   sensitivities: bool = True, nested_tol: float | None = None,
+                  bands: int | Sequence[float] = 1,
                   checkpoint_dir: str | Path | None = None,
                   progress: bool = True) -> DesignStudy:
     """Every design's response in the isolated configurations of ``sweep``.
@@ -244,7 +284,7 @@ def sweep_designs(sweep: GliderSweep, designs: Sequence[RingDesign],
         Isolated configurations (default those of ``sweep`` besides ``none``).
     tol, n_moments, max_points, training_count :
         Of :func:`~vibroacoustic.solve.reduced.design_sweep` (and ``tol`` of the reference
-        sweep).
+        sweep); ``max_points`` and ``training_count`` per band.
     sensitivities : bool, optional
         Add each expansion sample's sensitivities to the rings' moduli to the basis
         (``term_exponents`` of :func:`~vibroacoustic.solve.reduced.design_sweep`; default
@@ -256,8 +296,13 @@ def sweep_designs(sweep: GliderSweep, designs: Sequence[RingDesign],
         basis instead of the shared one's; where the full system's indicator (weighted to
         the wing) then exceeds ``tol``, that frequency is solved on the shared basis.
         ``0`` solves the shared basis at every frequency.
+    bands : int or sequence of float, optional
+        Frequency bands with a basis each (:func:`frequency_bands`; default 1, one basis
+        for the whole sweep). A band's basis holds only what its frequencies need, and a
+        reduced solve costs the cube of the basis size: more bands trade factorisations
+        (each band expands at least once) for smaller dense solves.
     checkpoint_dir : path-like, optional
-        One sub-folder per configuration's design sweep
+        One sub-folder per configuration's and band's design sweep
         (``design-<medium>-<configuration>-<16 hex digits>``) and the reference sweep's
         (:meth:`GliderSweep.run`): a run killed and started again continues.
     progress : bool, optional
@@ -266,6 +311,9 @@ def sweep_designs(sweep: GliderSweep, designs: Sequence[RingDesign],
     Returns
     -------
     DesignStudy
+        ``metadata["design_sweeps"][configuration]`` holds the counts summed over the
+        bands (factorisations, solves, times), the largest basis and, under ``"bands"``,
+        each band's own metadata.
     """
     start = time.perf_counter()
     chosen = [c for c in sweep.configurations if c != REFERENCE_CONFIGURATION] \
@@ -280,10 +328,14 @@ def sweep_designs(sweep: GliderSweep, designs: Sequence[RingDesign],
     designs = list(designs)
     if not designs or not all(isinstance(d, RingDesign) for d in designs):
         raise ValueError("designs must be a non-empty sequence of RingDesign")
+    given = np.atleast_1d(np.asarray(frequencies_hz, dtype=float))
+    if given.size and np.all(np.isfinite(given)):
+        frequency_bands(bands, given)  # refused before anything is solved
     reference = sweep.run(frequencies_hz, progress=progress,
                           configurations=[REFERENCE_CONFIGURATION], method="reduced", tol=tol,
                           checkpoint_dir=checkpoint_dir)
     freqs = reference.freq_hz
+    in_band = frequency_bands(bands, freqs)
     accel: dict[str, np.ndarray] = {}
     power: dict[str, np.ndarray] = {}
     indicator: dict[str, np.ndarray] = {}
@@ -294,62 +346,37 @@ def sweep_designs(sweep: GliderSweep, designs: Sequence[RingDesign],
         operator = _design_operator(sweep, configuration, rings)
         rubber = {ring: sweep.materials[configuration][ring] for ring in rings}
         scales = np.array([operator.term_scales(d.modulus_factors(rubber)) for d in designs])
-        exponents = operator.term_exponents(rings)
         unique, which = np.unique(scales, axis=0, return_inverse=True)
         which = np.asarray(which).reshape(-1)
         problem = sweep.problem(configuration)
-        rhs = problem.constant_load
-        assert rhs is not None  # the glider's drives are constant loads
         options: dict[str, Any] = dict(
             tol=tol, n_moments=n_moments, max_points=max_points,
             training_count=training_count, output_rows=problem.output_rows(),
-            term_exponents=exponents if sensitivities else None)
-        store = None
-        if checkpoint_dir is not None:
-            fp = design_sweep_fingerprint(operator.operator, rhs, freqs, unique, **options)
-            store = CheckpointStore(Path(checkpoint_dir)
-                                    / f"design-{sweep.medium}-{configuration}-{fp[:16]}", fp,
-                                    info={"what": "design_sweep", "n_designs": len(unique)})
-        report = ((lambda m, c=configuration: logger.info("designs %s: %s", c, m))
-                  if progress else None)
-        result = design_sweep(operator.operator, rhs, freqs, unique, progress=report,
-                              checkpoint=store, **options)
-        evaluate = reduced_outputs(problem, result.basis)
-        per_design = []
-        worst = np.zeros(len(unique))
-        worst_hz = np.zeros(len(unique))
-        tick = time.perf_counter()
+            term_exponents=operator.term_exponents(rings) if sensitivities else None)
         inner = tol / 1000 if nested_tol is None else nested_tol
-        replaced = 0
-        for u in range(len(unique)):
-            coords, ind = result.solve(u, nested_tol=inner or None)
-            # where the nested sweep's solution misses the full system's tolerance (its
-            # own residual does not see how small the wing's response is), solve the
-            # shared basis there
-            missed = np.flatnonzero(ind > tol)
-            if missed.size and inner:
-                coords[..., missed], ind[missed] = result.solve(u, missed)
-                replaced += int(missed.size)
-            worst[u], worst_hz[u] = float(ind.max()), freqs[int(np.argmax(ind))]
-            per_design.append(evaluate(coords, freqs))
-        online_s = time.perf_counter() - tick
-        k = len(sweep.drives)
-        accel[configuration] = np.stack([np.asarray(o["accel"], float).reshape(freqs.size, k)
-                                         for o in per_design])[which]
+        parts = [_band_sweep(sweep, configuration, operator, unique, freqs[index], options,
+                             inner, checkpoint_dir, progress) for index in in_band]
+        accel[configuration] = _joined(parts, in_band, "accel")[which]
         if sweep.coupled is not None:
-            power[configuration] = np.stack([
-                np.asarray(o["power"], float).reshape(freqs.size, k) for o in per_design])[which]
-        indicator[configuration] = worst[which]
-        indicator_hz[configuration] = worst_hz[which]
-        runs[configuration] = {**result.metadata, "distinct_designs": int(len(unique)),
-                               "nested_tol": inner, "frequencies_solved_on_the_shared_basis":
-                               replaced,
-                               "max_indicator_all_frequencies": float(worst.max()),
-                               "evaluation_time_s": round(online_s, 3)}
-        logger.info("designs %s: %d distinct designs, %d factorisations, basis %d, worst "
-                    "indicator %.3g over all %d frequencies", configuration, len(unique),
-                    result.metadata["factorizations"], result.metadata["basis_size"],
-                    worst.max(), freqs.size)
+            power[configuration] = _joined(parts, in_band, "power")[which]
+        worst = np.stack([p["worst"] for p in parts])        # (bands, n_unique)
+        band_of_worst = np.argmax(worst, axis=0)
+        columns = np.arange(len(unique))
+        indicator[configuration] = worst.max(axis=0)[which]
+        indicator_hz[configuration] = np.stack([p["worst_hz"] for p in parts])[
+            band_of_worst, columns][which]
+        per_band = [p["metadata"] for p in parts]
+        runs[configuration] = {
+            **{key: sum(m[key] for m in per_band) for key in _SUMMED},
+            "distinct_designs": int(len(unique)), "nested_tol": inner,
+            "basis_size": max(m["basis_size"] for m in per_band),
+            "converged": all(m["converged"] for m in per_band),
+            "max_indicator_all_frequencies": float(worst.max()),
+            "bands": per_band}
+        logger.info("designs %s: %d distinct designs, %d band(s), %d factorisations, largest "
+                    "basis %d, worst indicator %.3g over all %d frequencies", configuration,
+                    len(unique), len(parts), runs[configuration]["factorizations"],
+                    runs[configuration]["basis_size"], worst.max(), freqs.size)
     metadata = {"sweep": reference.metadata, "designs": [d.label for d in designs],
                 "design_sweeps": runs, "wall_time_s": round(time.perf_counter() - start, 3),
                 "reference_sweep": reference.metadata.get("reduced")}
@@ -357,3 +384,65 @@ def sweep_designs(sweep: GliderSweep, designs: Sequence[RingDesign],
                        reference.accel[REFERENCE_CONFIGURATION],
                        reference.power.get(REFERENCE_CONFIGURATION), indicator,
                        indicator_hz, metadata)
+
+
+def _joined(parts: Sequence[Mapping[str, Any]], in_band: Sequence[np.ndarray], key: str
+            ) -> np.ndarray:
+    """The bands' ``key`` outputs ``(n_d, n_f_band, k)`` on the study's frequencies."""
+    first = parts[0][key]
+    out = np.empty((first.shape[0], sum(i.size for i in in_band), first.shape[2]))
+    for part, index in zip(parts, in_band):
+        out[:, index] = part[key]
+    return out
+
+
+def _band_sweep(sweep: GliderSweep, configuration: str, operator: DesignOperator,
+                scales: np.ndarray, freqs: np.ndarray, options: Mapping[str, Any],
+                nested_tol: float, checkpoint_dir: str | Path | None, progress: bool
+                ) -> dict[str, Any]:
+    """One configuration's designs (``scales``, distinct) over one band of frequencies:
+    the outputs ``(n_d, n_f, k)``, each design's largest indicator and where, and the
+    design sweep's metadata."""
+    problem = sweep.problem(configuration)
+    rhs = problem.constant_load
+    assert rhs is not None  # the glider's drives are constant loads
+    store = None
+    if checkpoint_dir is not None:
+        fp = design_sweep_fingerprint(operator.operator, rhs, freqs, scales, **options)
+        store = CheckpointStore(Path(checkpoint_dir)
+                                / f"design-{sweep.medium}-{configuration}-{fp[:16]}", fp,
+                                info={"what": "design_sweep", "n_designs": len(scales),
+                                      "band_hz": [float(freqs[0]), float(freqs[-1])]})
+    band = f"{freqs[0]:.6g}-{freqs[-1]:.6g} Hz"
+    report = ((lambda m: logger.info("designs %s, %s: %s", configuration, band, m))
+              if progress else None)
+    result = design_sweep(operator.operator, rhs, freqs, scales, progress=report,
+                          checkpoint=store, **options)
+    evaluate = reduced_outputs(problem, result.basis)
+    tol = float(options["tol"])
+    per_design = []
+    worst, worst_hz = np.zeros(len(scales)), np.zeros(len(scales))
+    replaced = 0
+    tick = time.perf_counter()
+    for u in range(len(scales)):
+        coords, ind = result.solve(u, nested_tol=nested_tol or None)
+        # where the nested sweep's solution misses the full system's tolerance (its own
+        # residual does not see how small the wing's response is), solve the shared basis
+        missed = np.flatnonzero(ind > tol)
+        if missed.size and nested_tol:
+            coords[..., missed], ind[missed] = result.solve(u, missed)
+            replaced += int(missed.size)
+        worst[u], worst_hz[u] = float(ind.max()), freqs[int(np.argmax(ind))]
+        per_design.append(evaluate(coords, freqs))
+    k = len(sweep.drives)
+    out = {"accel": np.stack([np.asarray(o["accel"], float).reshape(freqs.size, k)
+                              for o in per_design]),
+           "worst": worst, "worst_hz": worst_hz,
+           "metadata": {**result.metadata, "band_hz": [float(freqs[0]), float(freqs[-1])],
+                        "frequencies_solved_on_the_shared_basis": replaced,
+                        "max_indicator_all_frequencies": float(worst.max()),
+                        "evaluation_time_s": round(time.perf_counter() - tick, 3)}}
+    if sweep.coupled is not None:
+        out["power"] = np.stack([np.asarray(o["power"], float).reshape(freqs.size, k)
+                                 for o in per_design])
+    return out
