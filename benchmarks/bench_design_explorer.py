@@ -70,6 +70,8 @@ def main(argv=None) -> None:
                         help="the greedy's indicator target (sweep_designs' tol)")
     parser.add_argument("--n-moments", type=int, default=20)
     parser.add_argument("--training-count", type=int, default=200)
+    parser.add_argument("--bands", type=int, default=1,
+                        help="frequency bands with a basis each (sweep_designs' bands)")
     parser.add_argument("--out", type=Path, default=None)
     args = parser.parse_args(argv)
     freqs = np.linspace(10.0, 2000.0, args.freq_count)
@@ -77,7 +79,8 @@ def main(argv=None) -> None:
     drives = tuple(args.drives.split(","))
     record: dict = {"mesh": args.mesh, "medium": args.medium, "designs": len(designs),
                     "frequencies": int(freqs.size), "drives": list(drives), "tol": args.tol,
-                    "n_moments": args.n_moments, "training_count": args.training_count}
+                    "n_moments": args.n_moments, "training_count": args.training_count,
+                    "bands": args.bands}
     start = time.perf_counter()
     sweep = GliderSweep(medium=args.medium, sizing=args.mesh, drives=drives)
     record["setup_s"] = round(time.perf_counter() - start, 2)
@@ -91,7 +94,8 @@ def main(argv=None) -> None:
     tick = time.perf_counter()
     with peak_memory(record, "designs_peak_bytes"):
         study = sweep_designs(sweep, designs, freqs, progress=False, tol=args.tol,
-                              n_moments=args.n_moments, training_count=args.training_count)
+                              n_moments=args.n_moments, training_count=args.training_count,
+                              bands=args.bands)
     record["designs_s"] = round(time.perf_counter() - tick, 2)
     record["designs_fe"] = round(record["designs_s"] / unit, 2)
     record["reference_sweep"] = {k: study.metadata["reference_sweep"]["none"][k] for k in (
@@ -100,6 +104,10 @@ def main(argv=None) -> None:
         "distinct_designs", "factorizations", "solves", "basis_size", "wall_time_s",
         "training_time_s", "evaluation_time_s", "max_indicator_all_frequencies")}
         for c, m in study.metadata["design_sweeps"].items()}
+    for c, m in study.metadata["design_sweeps"].items():
+        record["design_sweeps"][c]["bands"] = [
+            {k: b[k] for k in ("band_hz", "factorizations", "basis_size", "training_time_s",
+                               "evaluation_time_s")} for b in m["bands"]]
     tick = time.perf_counter()
     constraints = {c: isolator_constraints(sweep, c, designs) for c in study.accel}
     record["constraints_s"] = round(time.perf_counter() - tick, 2)
