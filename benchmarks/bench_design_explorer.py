@@ -11,8 +11,8 @@ in one run:
   where the time goes (factorisations, training, evaluating every design);
 * :func:`vibroacoustic.models.design_constraints.isolator_constraints` per configuration;
 * direct solves of each design's own material at ``--check`` random (design, frequency)
-  samples and at the largest indicator (its design and frequency), per configuration: the largest deviation of the wing
-  acceleration, per drive, in dB;
+  samples and at the largest indicator (its design and frequency), per configuration: the
+  largest deviation of the wing acceleration, per drive, in dB;
 * the process's peak resident memory above the set-up.
 
     python benchmarks/bench_design_explorer.py --mesh coarse --medium vacuum --grid 4
@@ -72,6 +72,8 @@ def main(argv=None) -> None:
     parser.add_argument("--training-count", type=int, default=200)
     parser.add_argument("--bands", type=int, default=1,
                         help="frequency bands with a basis each (sweep_designs' bands)")
+    parser.add_argument("--separate-drives", action="store_true",
+                        help="a basis per drive (sweep_designs' separate_drives)")
     parser.add_argument("--out", type=Path, default=None)
     args = parser.parse_args(argv)
     freqs = np.linspace(10.0, 2000.0, args.freq_count)
@@ -80,7 +82,7 @@ def main(argv=None) -> None:
     record: dict = {"mesh": args.mesh, "medium": args.medium, "designs": len(designs),
                     "frequencies": int(freqs.size), "drives": list(drives), "tol": args.tol,
                     "n_moments": args.n_moments, "training_count": args.training_count,
-                    "bands": args.bands}
+                    "bands": args.bands, "separate_drives": args.separate_drives}
     start = time.perf_counter()
     sweep = GliderSweep(medium=args.medium, sizing=args.mesh, drives=drives)
     record["setup_s"] = round(time.perf_counter() - start, 2)
@@ -95,7 +97,7 @@ def main(argv=None) -> None:
     with peak_memory(record, "designs_peak_bytes"):
         study = sweep_designs(sweep, designs, freqs, progress=False, tol=args.tol,
                               n_moments=args.n_moments, training_count=args.training_count,
-                              bands=args.bands)
+                              bands=args.bands, separate_drives=args.separate_drives)
     record["designs_s"] = round(time.perf_counter() - tick, 2)
     record["designs_fe"] = round(record["designs_s"] / unit, 2)
     record["reference_sweep"] = {k: study.metadata["reference_sweep"]["none"][k] for k in (
@@ -106,7 +108,7 @@ def main(argv=None) -> None:
         for c, m in study.metadata["design_sweeps"].items()}
     for c, m in study.metadata["design_sweeps"].items():
         record["design_sweeps"][c]["bands"] = [
-            {k: b[k] for k in ("band_hz", "factorizations", "basis_size", "training_time_s",
+            {k: b[k] for k in ("band_hz", "factorizations", "basis_sizes", "training_time_s",
                                "evaluation_time_s")} for b in m["bands"]]
     tick = time.perf_counter()
     constraints = {c: isolator_constraints(sweep, c, designs) for c in study.accel}

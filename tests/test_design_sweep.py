@@ -223,3 +223,51 @@ def test_bad_training_designs_are_refused_by_name(count):
     operator, rhs = _bar()
     with pytest.raises(ValueError, match="training_designs="):
         design_sweep(operator, rhs, FREQ_HZ, _designs(), training_designs=count)
+
+
+def _two_forces(rhs: np.ndarray) -> np.ndarray:
+    """The tip force and a unit force at the bar's middle (x = 0.5 m), ``(n, 2)``."""
+    middle = np.zeros_like(rhs)
+    middle[N_ELEMENTS // 2 - 1] = 1.0
+    return np.column_stack([rhs, middle])
+
+
+@pytest.mark.parametrize("separate", [False, True], ids=["one-basis", "a-basis-each"])
+def test_two_right_hand_sides_on_one_basis_or_a_basis_each(separate, tmp_path):
+    """Two forces (tip and middle): with a basis each the expansion samples are shared and
+    each force's moments form its own basis; either way every force's response is within
+    1e-4 relative (tol = 1e-6 on the indicator, as above) of direct solves at random
+    samples, at the tip and at the middle. A sweep killed after its second sample resumes
+    from its checkpoint to the same bits."""
+    operator, rhs = _bar()
+    b = _two_forces(rhs)
+    scales = _designs()[:4]
+    options = dict(tol=1e-6, n_moments=8, training_count=60, separate_rhs=separate)
+
+    def kill_after_two(message):
+        if message.startswith("expansion sample 2 "):
+            raise _Killed(message)
+
+    with pytest.raises(_Killed):
+        design_sweep(operator, b, FREQ_HZ, scales, checkpoint=tmp_path,
+                     progress=kill_after_two, **options)
+    result = design_sweep(operator, b, FREQ_HZ, scales, checkpoint=tmp_path, **options)
+    whole = design_sweep(operator, b, FREQ_HZ, scales, **options)
+    assert result.metadata["resumed_from_point"] == 2
+    assert result.expansion == whole.expansion
+    sizes = result.metadata["basis_sizes"]
+    assert len(sizes) == (2 if separate else 1) and sum(sizes) == result.basis.shape[1]
+    rng = np.random.default_rng(3)
+    for _ in range(6):
+        d, i = int(rng.integers(scales.shape[0])), int(rng.integers(FREQ_HZ.size))
+        coords, _ = result.solve(d, [i])
+        np.testing.assert_array_equal(coords, whole.solve(d, [i])[0])
+        x = result.basis @ coords[:, :, 0]
+        exact = np.column_stack([_direct(operator, b[:, j], scales, d, i) for j in (0, 1)])
+        for row in (-1, N_ELEMENTS // 2 - 1):
+            assert np.all(np.abs(x[row] - exact[row]) <= 1e-4 * np.abs(exact[row])), (
+                d, i, row, x[row], exact[row])
+    if separate:
+        # each force's coordinates live in its own block of the basis
+        coords, _ = result.solve(0)
+        assert not np.any(coords[sizes[0]:, 0]) and not np.any(coords[:sizes[0], 1])

@@ -84,6 +84,22 @@ def test_single_stage_designs_differ_only_in_ring_one():
     assert np.max(np.abs(20 * np.log10(both.accel["single_stage"][3, 17] / exact))) < 0.01
 
 
+@pytest.mark.slow
+def test_a_basis_per_drive_equals_direct_solves():
+    """Drives x and z, two-stage, a basis per drive (``separate_drives``): each drive's
+    wing acceleration within 0.01 dB of the direct solve of the design's material."""
+    sweep = GliderSweep(("none", "two_stage"), medium="vacuum", drives=("x", "z"))
+    study = sweep_designs(sweep, DESIGNS, FREQ_HZ, progress=False, n_moments=12,
+                          separate_drives=True)
+    run = study.metadata["design_sweeps"]["two_stage"]["bands"][0]
+    assert run["separate_rhs"] and len(run["basis_sizes"]) == 2
+    for design, index in ((1, 14), (2, 21), (3, 5)):
+        exact = _direct_accel(sweep, "two_stage", DESIGNS[design], FREQ_HZ[index])
+        got = study.accel["two_stage"][design, index]
+        assert np.max(np.abs(20 * np.log10(got / exact.reshape(got.shape)))) < 0.01, (
+            design, index, got, exact)
+
+
 def test_insertion_losses_and_the_best_designs(study):
     """The band insertion loss is the energy ratio over the sweep, and the best designs are
     ordered by it; the softest rings isolate best at these frequencies (above the

@@ -171,6 +171,8 @@ def build_parser() -> argparse.ArgumentParser:
     design.add_argument("--bands", type=int, default=1, metavar="N",
                         help="frequency bands of equal width with a reduced basis each "
                              "(default 1)")
+    design.add_argument("--separate-drives", action="store_true",
+                        help="a reduced basis per drive direction (shared factorisations)")
     design.add_argument("--max-sag-mm", type=float, default=None, metavar="MM",
                         help="flag designs whose power module or battery sags more (mm)")
     design.add_argument("--min-resonance-hz", type=float, default=None, metavar="HZ",
@@ -202,6 +204,7 @@ def _explore_designs(args: argparse.Namespace) -> int:
         explore_designs(
             designs, freq_hz, medium=args.medium, mesh=args.mesh, drives=drives,
             configurations=args.configurations, limits=limits, out=args.out, bands=args.bands,
+            separate_drives=args.separate_drives,
             checkpoint_dir=args.checkpoint or args.out / "checkpoints",
             plots=not args.no_plots)
     print(args.out / "designs.csv")

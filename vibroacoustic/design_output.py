@@ -267,7 +267,8 @@ def explore_designs(designs: Sequence[RingDesign], frequencies_hz: Sequence[floa
                     configurations: Sequence[str] = ("single_stage", "two_stage"),
                     limits: ConstraintLimits | None = None, out: str | Path | None = None,
                     checkpoint_dir: str | Path | None = None, tol: float = 1e-3,
-                    bands: int | Sequence[float] = 1, plots: bool = True,
+                    bands: int | Sequence[float] = 1, separate_drives: bool = False,
+                    plots: bool = True,
                     progress: bool = True
                     ) -> tuple[DesignStudy, dict[str, IsolatorConstraints]]:
     """Run the design explorer and (with ``out``) write its folder.
@@ -286,9 +287,9 @@ def explore_designs(designs: Sequence[RingDesign], frequencies_hz: Sequence[floa
         Output folder (:func:`write_design_study`).
     checkpoint_dir : path-like, optional
         Checkpoints of the reduced models (a killed run continues).
-    tol, bands :
-        The reduced models' tolerance and frequency bands (:func:`sweep_designs
-        <vibroacoustic.models.designs.sweep_designs>`).
+    tol, bands, separate_drives :
+        The reduced models' tolerance, frequency bands and whether each drive has a basis
+        of its own (:func:`sweep_designs <vibroacoustic.models.designs.sweep_designs>`).
     plots, progress :
         Heat maps; log lines.
 
@@ -302,7 +303,8 @@ def explore_designs(designs: Sequence[RingDesign], frequencies_hz: Sequence[floa
     start = time.perf_counter()
     sweep = GliderSweep(("none", *configurations), medium=medium, sizing=mesh, drives=drives)
     study = sweep_designs(sweep, designs, frequencies_hz, tol=tol, bands=bands,
-                          checkpoint_dir=checkpoint_dir, progress=progress)
+                          separate_drives=separate_drives, checkpoint_dir=checkpoint_dir,
+                          progress=progress)
     constraints = {c: isolator_constraints(sweep, c, designs) for c in configurations}
     study.metadata["mesh_preset"] = mesh
     study.metadata["wall_time_s"] = round(time.perf_counter() - start, 3)

@@ -268,7 +268,7 @@ def sweep_designs(sweep: GliderSweep, designs: Sequence[RingDesign],
                   configurations: Sequence[str] | None = None, tol: float = 1e-3,
                   n_moments: int = 20, max_points: int = 32, training_count: int = 200,
                   sensitivities: bool = True, nested_tol: float | None = None,
-                  bands: int | Sequence[float] = 1,
+                  bands: int | Sequence[float] = 1, separate_drives: bool = False,
                   checkpoint_dir: str | Path | None = None,
                   progress: bool = True) -> DesignStudy:
     """Every design's response in the isolated configurations of ``sweep``.
@@ -301,6 +301,11 @@ def sweep_designs(sweep: GliderSweep, designs: Sequence[RingDesign],
         for the whole sweep). A band's basis holds only what its frequencies need, and a
         reduced solve costs the cube of the basis size: more bands trade factorisations
         (each band expands at least once) for smaller dense solves.
+    separate_drives : bool, optional
+        A basis per drive direction (``separate_rhs`` of
+        :func:`~vibroacoustic.solve.reduced.design_sweep`): the factorisations are
+        shared, each drive's moments form its own basis. Default False (one basis for
+        all drives).
     checkpoint_dir : path-like, optional
         One sub-folder per configuration's and band's design sweep
         (``design-<medium>-<configuration>-<16 hex digits>``) and the reference sweep's
@@ -352,7 +357,8 @@ def sweep_designs(sweep: GliderSweep, designs: Sequence[RingDesign],
         options: dict[str, Any] = dict(
             tol=tol, n_moments=n_moments, max_points=max_points,
             training_count=training_count, output_rows=problem.output_rows(),
-            term_exponents=operator.term_exponents(rings) if sensitivities else None)
+            term_exponents=operator.term_exponents(rings) if sensitivities else None,
+            separate_rhs=bool(separate_drives))
         inner = tol / 1000 if nested_tol is None else nested_tol
         parts = [_band_sweep(sweep, configuration, operator, unique, freqs[index], options,
                              inner, checkpoint_dir, progress) for index in in_band]

@@ -31,7 +31,9 @@ moment vectors, ``A^-1 (d A / d log p_j) v = A^-1 (sum_q e_jq s_dq f_q(omega_p) 
 one more solve per moment vector and parameter with the same factorisation, so that the
 basis holds the first-order change of the response with each ring's modulus. Other designs
 are reached too because each expansion sample is a design of its own (the greedy's count of
-factorisations measures how well one sample serves its neighbours). The result holds the projection, and
+factorisations measures how well one sample serves its neighbours). With ``separate_rhs``
+each right-hand side (drive) has a basis of its own (:class:`~.split.SplitProjection`),
+grown at the same expansion samples. The result holds the projection, and
 :meth:`DesignSweepResult.solve` gives one design's reduced coordinates and indicator at
 every output frequency on demand (``16 m k n_f`` bytes a design), so that the caller turns
 each design into its outputs and keeps no more.
@@ -61,9 +63,9 @@ from ..direct import factorize
 from .krylov import _solve_block, moment_basis
 from .products import sparse_times
 from .projection import Projection, row_scaling
+from .split import SplitProjection
 from .sketch import sparse_sign_embedding
-from .sweep import (_check_output_rows, _check_rhs, _open_checkpoint, _output_weighted,
-                    scaled_system)
+from .sweep import _check_output_rows, _check_rhs, _open_checkpoint, scaled_system
 
 __all__ = ["DesignSweepResult", "design_sweep", "design_sweep_fingerprint",
            "training_frequencies"]
@@ -109,7 +111,7 @@ class DesignSweepResult:
     history: list[float]
     converged: bool
     metadata: dict[str, Any] = field(default_factory=dict)
-    _projection: Projection | None = field(default=None, repr=False)
+    _projection: SplitProjection | None = field(default=None, repr=False)
     _theta: np.ndarray | None = field(default=None, repr=False)
     _unknown_scale: np.ndarray | None = field(default=None, repr=False)
     _output_rows: np.ndarray | None = field(default=None, repr=False)
@@ -161,16 +163,15 @@ class DesignSweepResult:
         index = (np.arange(self.freq_hz.size) if frequencies is None
                  else np.asarray(frequencies, dtype=np.int64))
         theta = self._theta[index] * self.term_scales[design]
+        projection = self._projection
         if nested_tol is None:
-            return _solve_design(self._projection, theta, self._output_rows)
-        coords = _nested_coordinates(self._projection, self._coefficients,
-                                     self.term_scales[design], self.freq_hz[index],
-                                     check.positive("nested_tol", nested_tol), nested_moments)
-        indicator = self._projection.indicator(theta, coords)
-        if self._output_rows is not None:
-            indicator = _output_weighted(indicator, coords,
-                                         self._projection.basis[self._output_rows])
-        return coords, indicator.max(axis=0) if indicator.ndim == 2 else indicator
+            return projection.solve(theta, self._output_rows)
+        nested = check.positive("nested_tol", nested_tol)
+        coords = projection.combine([
+            _nested_coordinates(part, self._coefficients, self.term_scales[design],
+                                self.freq_hz[index], nested, nested_moments)
+            for part in projection.parts])
+        return coords, projection.indicator(theta, coords, self._output_rows)
 
 
 def _nested_coordinates(projection: Projection, coefficients: Sequence[Any],
@@ -189,23 +190,14 @@ def _nested_coordinates(projection: Projection, coefficients: Sequence[Any],
     return np.tensordot(inner.basis, inner.coordinates, axes=1)
 
 
-def _solve_design(projection: Projection, theta: np.ndarray, rows: np.ndarray | None
-                  ) -> tuple[np.ndarray, np.ndarray]:
-    coords, indicator = projection.solve(theta)
-    if rows is not None:
-        indicator = _output_weighted(indicator, coords, projection.basis[rows])
-    if indicator.ndim == 2:
-        indicator = indicator.max(axis=0)
-    return coords, indicator
-
-
 def design_sweep_fingerprint(operator: AffineOperator, rhs: np.ndarray,
                              frequencies_hz: ArrayLike, term_scales: ArrayLike,
                              **options: Any) -> str:
     """Fingerprint of a :func:`design_sweep` for its checkpoint: the operator, the
     right-hand side, the frequencies, the designs' term scales and every option that
     changes the result (``tol``, ``n_moments``, ``max_points``, ``backend``,
-    ``sketch_size``, ``seed``, ``training_count``, ``output_rows``, ``factorizer``)."""
+    ``sketch_size``, ``seed``, ``training_count``, ``training_designs``, ``separate_rhs``,
+    ``output_rows``, ``term_exponents``, ``factorizer``)."""
     unknown = sorted(set(options) - set(_FINGERPRINT_DEFAULTS))
     if unknown:
         raise ValueError(f"option(s) {unknown} are not allowed: must be among "
@@ -223,7 +215,7 @@ def design_sweep_fingerprint(operator: AffineOperator, rhs: np.ndarray,
 _FINGERPRINT_DEFAULTS: dict[str, Any] = {
     "tol": 1e-3, "n_moments": 20, "max_points": 32, "backend": "auto", "sketch_size": 400,
     "seed": 0, "training_count": 200, "output_rows": None, "factorizer": None,
-    "term_exponents": None, "training_designs": 8,
+    "term_exponents": None, "training_designs": 8, "separate_rhs": False,
 }
 
 
@@ -248,13 +240,13 @@ def _spread_designs(scales: np.ndarray, count: int | None) -> list[int]:
     return chosen
 
 
-def _worst(projection: Projection, theta: np.ndarray, train: np.ndarray,
+def _worst(projection: SplitProjection, theta: np.ndarray, train: np.ndarray,
            scales: np.ndarray, designs: Sequence[int], rows: np.ndarray | None
            ) -> tuple[float, tuple[int, int]]:
     """The largest indicator over ``designs`` at the training frequencies, and where."""
     worst_value, worst = -np.inf, (designs[0], int(train[0]))
     for d in designs:
-        _, indicator = _solve_design(projection, theta[train] * scales[d], rows)
+        _, indicator = projection.solve(theta[train] * scales[d], rows)
         i = int(np.argmax(indicator))
         if indicator[i] > worst_value:
             worst_value, worst = float(indicator[i]), (int(d), int(train[i]))
@@ -311,7 +303,7 @@ def design_sweep(operator: AffineOperator, rhs: np.ndarray, frequencies_hz: Arra
                  term_scales: ArrayLike, *, tol: float = 1e-3, n_moments: int = 20,
                  max_points: int = 32, backend: str = "auto", sketch_size: int = 400,
                  seed: int = 0, training_count: int = 200,
-                 training_designs: int | None = 8,
+                 training_designs: int | None = 8, separate_rhs: bool = False,
                  output_rows: Sequence[int] | None = None,
                  term_exponents: ArrayLike | None = None,
                  factorizer: Callable[[sp.csr_matrix], Any] | None = None,
@@ -350,6 +342,11 @@ def design_sweep(operator: AffineOperator, rhs: np.ndarray, frequencies_hz: Arra
         checked at the training frequencies, and the worst, if it misses ``tol``, joins
         the training designs and the greedy goes on; the result meets ``tol`` (or its
         floor) on every design at every training frequency.
+    separate_rhs : bool, optional
+        One basis per column of ``rhs`` (:class:`~.split.SplitProjection`): the
+        expansion samples are shared, and each right-hand side's moments (and
+        sensitivities) go to its own basis, so that a reduced solve of ``k`` right-hand
+        sides costs ``k m_1^3`` instead of ``(k m_1)^3``. Default False: one basis.
     term_exponents : array_like, shape (n_p, Q), optional
         Exponent of each design parameter in each term's scale (module docstring); given,
         every expansion sample adds the moment vectors' sensitivities to the parameters
@@ -382,7 +379,8 @@ def design_sweep(operator: AffineOperator, rhs: np.ndarray, frequencies_hz: Arra
             operator, b, freqs, scales, tol=tol, n_moments=n_moments,
             max_points=int(max_points), backend=backend, sketch_size=sketch_size, seed=seed,
             training_count=int(training_count), output_rows=rows, factorizer=factorizer,
-            term_exponents=exponents, training_designs=training_designs)
+            term_exponents=exponents, training_designs=training_designs,
+            separate_rhs=bool(separate_rhs))
         store = _open_checkpoint(checkpoint, fp, {"n": n, "n_designs": int(scales.shape[0]),
                                                   "n_frequencies": int(freqs.size),
                                                   "what": "design_sweep state"})
@@ -392,8 +390,9 @@ def design_sweep(operator: AffineOperator, rhs: np.ndarray, frequencies_hz: Arra
     radius = max(0.5 * (hi - lo), 0.05 * hi)
     # The scalings of reduced_sweep, from the reference design at the band's centre.
     unknown_scale, operator, b = scaled_system(operator, b, centre)
-    projection = Projection(operator, b, row_scaling(operator(centre)),
-                            sparse_sign_embedding(n, min(sketch_size, n), seed=seed))
+    projection = SplitProjection(operator, b, row_scaling(operator(centre)),
+                                 sparse_sign_embedding(n, min(sketch_size, n), seed=seed),
+                                 separate=separate_rhs)
     theta = np.array([operator.coefficient_values(float(w)) for w in omegas])
     log: dict[str, Any] = {"points": [], "history": [], "factor_times": [],
                            "moment_times": [], "solves": 0, "added": 0, "elapsed_s": 0.0,
@@ -421,23 +420,27 @@ def design_sweep(operator: AffineOperator, rhs: np.ndarray, frequencies_hz: Arra
             matrix = design_operator(omega_p)
             lu = factorize(matrix, backend=backend) if factorizer is None else factorizer(matrix)
             log["factor_times"].append(lu.factor_time_s)
-            moments = moment_basis(design_operator, b, omega_p, lu, n_moments, radius)
-            vectors = moments.vectors
-            if exponents is not None:
-                values = design_operator.coefficient_values(omega_p)
-                sensitivities = [_solve_block(lu, _weighted_product(
-                    design_operator, values * row, vectors)) for row in exponents]
-                log["solves"] += len(sensitivities) * vectors.shape[1]
-                # each column at unit length: the projection drops directions by their
-                # length against the longest column, and a sensitivity may be 1e10 times
-                # a moment vector's
-                vectors = np.column_stack([vectors, *sensitivities])
-                vectors = vectors / np.maximum(np.linalg.norm(vectors, axis=0),
-                                               np.finfo(float).tiny)
+            log["added"], moment_s = 0, 0.0
+            for part in projection.parts:
+                moments = moment_basis(design_operator, part.rhs, omega_p, lu, n_moments,
+                                       radius)
+                vectors = moments.vectors
+                if exponents is not None:
+                    values = design_operator.coefficient_values(omega_p)
+                    sensitivities = [_solve_block(lu, _weighted_product(
+                        design_operator, values * row, vectors)) for row in exponents]
+                    log["solves"] += len(sensitivities) * vectors.shape[1]
+                    # each column at unit length: the projection drops directions by their
+                    # length against the longest column, and a sensitivity may be 1e10
+                    # times a moment vector's
+                    vectors = np.column_stack([vectors, *sensitivities])
+                    vectors = vectors / np.maximum(np.linalg.norm(vectors, axis=0),
+                                                   np.finfo(float).tiny)
+                log["solves"] += moments.solves
+                moment_s += moments.time_s
+                log["added"] += part.extend(vectors)
+            log["moment_times"].append(moment_s)
             del lu, matrix, design_operator
-            log["solves"] += moments.solves
-            log["moment_times"].append(moments.time_s)
-            log["added"] = projection.extend(vectors)
             points.append((float(design), float(omega_p)))
         tick = time.perf_counter()
         worst_value, worst = _worst(projection, theta, train, scales, active, rows)
@@ -485,7 +488,8 @@ def design_sweep(operator: AffineOperator, rhs: np.ndarray, frequencies_hz: Arra
         "n_designs": int(scales.shape[0]), "n_frequencies": int(freqs.size),
         "training_frequencies": int(train.size),
         "training_designs": [int(d) for d in active],
-        "n": n, "basis_size": projection.size, "basis_bytes": int(projection.basis.nbytes),
+        "n": n, "basis_size": projection.size, "basis_bytes": projection.nbytes,
+        "basis_sizes": projection.sizes, "separate_rhs": projection.separate,
         "expansion": [{"design": int(d), "hz": w / (2 * np.pi)} for d, w in points],
         "factorizations": len(points), "solves": int(log["solves"]),
         "factor_time_s": [round(t, 4) for t in factor_times],
