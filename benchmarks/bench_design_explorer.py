@@ -74,6 +74,8 @@ def main(argv=None) -> None:
                         help="frequency bands with a basis each (sweep_designs' bands)")
     parser.add_argument("--separate-drives", action="store_true",
                         help="a basis per drive (sweep_designs' separate_drives)")
+    parser.add_argument("--nested-training", action="store_true",
+                        help="train on nested sweeps (sweep_designs' nested_training)")
     parser.add_argument("--out", type=Path, default=None)
     args = parser.parse_args(argv)
     freqs = np.linspace(10.0, 2000.0, args.freq_count)
@@ -82,7 +84,8 @@ def main(argv=None) -> None:
     record: dict = {"mesh": args.mesh, "medium": args.medium, "designs": len(designs),
                     "frequencies": int(freqs.size), "drives": list(drives), "tol": args.tol,
                     "n_moments": args.n_moments, "training_count": args.training_count,
-                    "bands": args.bands, "separate_drives": args.separate_drives}
+                    "bands": args.bands, "separate_drives": args.separate_drives,
+                    "nested_training": args.nested_training}
     start = time.perf_counter()
     sweep = GliderSweep(medium=args.medium, sizing=args.mesh, drives=drives)
     record["setup_s"] = round(time.perf_counter() - start, 2)
@@ -97,7 +100,8 @@ def main(argv=None) -> None:
     with peak_memory(record, "designs_peak_bytes"):
         study = sweep_designs(sweep, designs, freqs, progress=False, tol=args.tol,
                               n_moments=args.n_moments, training_count=args.training_count,
-                              bands=args.bands, separate_drives=args.separate_drives)
+                              bands=args.bands, separate_drives=args.separate_drives,
+                              nested_training=args.nested_training)
     record["designs_s"] = round(time.perf_counter() - tick, 2)
     record["designs_fe"] = round(record["designs_s"] / unit, 2)
     record["reference_sweep"] = {k: study.metadata["reference_sweep"]["none"][k] for k in (

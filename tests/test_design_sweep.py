@@ -271,3 +271,18 @@ def test_two_right_hand_sides_on_one_basis_or_a_basis_each(separate, tmp_path):
         # each force's coordinates live in its own block of the basis
         coords, _ = result.solve(0)
         assert not np.any(coords[sizes[0]:, 0]) and not np.any(coords[:sizes[0], 1])
+
+
+def test_nested_training_picks_the_same_samples(bar_sweep):
+    """Training on nested sweeps of each design's projected system (to 1e-9, a thousandth
+    of tol) instead of whole-basis solves: the greedy picks the same expansion samples, and
+    its largest training indicator agrees to 1e-3 relative (the nested solutions' residual
+    against the whole basis's; measured 3e-8)."""
+    operator, rhs, scales, plain = bar_sweep
+    nested = design_sweep(operator, rhs, FREQ_HZ, scales, tol=1e-6, n_moments=12,
+                          training_count=100, training_nested_tol=1e-9)
+    assert nested.expansion == plain.expansion
+    assert nested.metadata["max_training_indicator"] == pytest.approx(
+        plain.metadata["max_training_indicator"], rel=1e-3)
+    with pytest.raises(ValueError, match="training_nested_tol=0.0 is not allowed"):
+        design_sweep(operator, rhs, FREQ_HZ, scales, training_nested_tol=0.0)

@@ -269,6 +269,7 @@ def sweep_designs(sweep: GliderSweep, designs: Sequence[RingDesign],
                   n_moments: int = 20, max_points: int = 32, training_count: int = 200,
                   sensitivities: bool = True, nested_tol: float | None = None,
                   bands: int | Sequence[float] = 1, separate_drives: bool = False,
+                  nested_training: bool = False,
                   checkpoint_dir: str | Path | None = None,
                   progress: bool = True) -> DesignStudy:
     """Every design's response in the isolated configurations of ``sweep``.
@@ -306,6 +307,11 @@ def sweep_designs(sweep: GliderSweep, designs: Sequence[RingDesign],
         :func:`~vibroacoustic.solve.reduced.design_sweep`): the factorisations are
         shared, each drive's moments form its own basis. Default False (one basis for
         all drives).
+    nested_training : bool, optional
+        The greedy's training designs are solved by reduced sweeps of their projected
+        systems (to ``nested_tol``), as the designs are evaluated
+        (``training_nested_tol`` of :func:`~vibroacoustic.solve.reduced.design_sweep`).
+        Default False: a solve of the whole basis at every training frequency.
     checkpoint_dir : path-like, optional
         One sub-folder per configuration's and band's design sweep
         (``design-<medium>-<configuration>-<16 hex digits>``) and the reference sweep's
@@ -360,6 +366,8 @@ def sweep_designs(sweep: GliderSweep, designs: Sequence[RingDesign],
             term_exponents=operator.term_exponents(rings) if sensitivities else None,
             separate_rhs=bool(separate_drives))
         inner = tol / 1000 if nested_tol is None else nested_tol
+        if nested_training and inner:
+            options["training_nested_tol"] = inner
         parts = [_band_sweep(sweep, configuration, operator, unique, freqs[index], options,
                              inner, checkpoint_dir, progress) for index in in_band]
         accel[configuration] = _joined(parts, in_band, "accel")[which]

@@ -166,12 +166,21 @@ class DesignSweepResult:
         projection = self._projection
         if nested_tol is None:
             return projection.solve(theta, self._output_rows)
-        nested = check.positive("nested_tol", nested_tol)
-        coords = projection.combine([
-            _nested_coordinates(part, self._coefficients, self.term_scales[design],
-                                self.freq_hz[index], nested, nested_moments)
-            for part in projection.parts])
+        coords = _nested_at(projection, self._coefficients, self.freq_hz[index],
+                            check.positive("nested_tol", nested_tol),
+                            nested_moments)(self.term_scales[design])
         return coords, projection.indicator(theta, coords, self._output_rows)
+
+
+def _nested_at(projection: SplitProjection, coefficients: Sequence[Any], freqs: np.ndarray,
+               tol: float, n_moments: int) -> Callable[[np.ndarray], np.ndarray]:
+    """A design's term scales to its coordinates at ``freqs``, from a reduced sweep of its
+    projected system (each part's) to ``tol``."""
+    def coordinates(scales: np.ndarray) -> np.ndarray:
+        return projection.combine([
+            _nested_coordinates(part, coefficients, scales, freqs, tol, n_moments)
+            for part in projection.parts])
+    return coordinates
 
 
 def _nested_coordinates(projection: Projection, coefficients: Sequence[Any],
@@ -197,7 +206,7 @@ def design_sweep_fingerprint(operator: AffineOperator, rhs: np.ndarray,
     right-hand side, the frequencies, the designs' term scales and every option that
     changes the result (``tol``, ``n_moments``, ``max_points``, ``backend``,
     ``sketch_size``, ``seed``, ``training_count``, ``training_designs``, ``separate_rhs``,
-    ``output_rows``, ``term_exponents``, ``factorizer``)."""
+    ``training_nested_tol``, ``output_rows``, ``term_exponents``, ``factorizer``)."""
     unknown = sorted(set(options) - set(_FINGERPRINT_DEFAULTS))
     if unknown:
         raise ValueError(f"option(s) {unknown} are not allowed: must be among "
@@ -216,6 +225,7 @@ _FINGERPRINT_DEFAULTS: dict[str, Any] = {
     "tol": 1e-3, "n_moments": 20, "max_points": 32, "backend": "auto", "sketch_size": 400,
     "seed": 0, "training_count": 200, "output_rows": None, "factorizer": None,
     "term_exponents": None, "training_designs": 8, "separate_rhs": False,
+    "training_nested_tol": None,
 }
 
 
@@ -241,12 +251,26 @@ def _spread_designs(scales: np.ndarray, count: int | None) -> list[int]:
 
 
 def _worst(projection: SplitProjection, theta: np.ndarray, train: np.ndarray,
-           scales: np.ndarray, designs: Sequence[int], rows: np.ndarray | None
+           scales: np.ndarray, designs: Sequence[int], rows: np.ndarray | None,
+           nested: Callable[[np.ndarray], np.ndarray] | None = None, tol: float = np.inf
            ) -> tuple[float, tuple[int, int]]:
-    """The largest indicator over ``designs`` at the training frequencies, and where."""
+    """The largest indicator over ``designs`` at the training frequencies, and where.
+
+    With ``nested`` (a design's term scales to its coordinates at the training frequencies,
+    from a reduced sweep of its projected system) the indicator is that of those
+    coordinates, and the training frequencies where it exceeds ``tol`` are solved on the
+    shared basis instead.
+    """
     worst_value, worst = -np.inf, (designs[0], int(train[0]))
     for d in designs:
-        _, indicator = projection.solve(theta[train] * scales[d], rows)
+        t = theta[train] * scales[d]
+        if nested is None:
+            _, indicator = projection.solve(t, rows)
+        else:
+            indicator = projection.indicator(t, nested(scales[d]), rows)
+            missed = np.flatnonzero(indicator > tol)
+            if missed.size:
+                indicator[missed] = projection.solve(t[missed], rows)[1]
         i = int(np.argmax(indicator))
         if indicator[i] > worst_value:
             worst_value, worst = float(indicator[i]), (int(d), int(train[i]))
@@ -304,6 +328,7 @@ def design_sweep(operator: AffineOperator, rhs: np.ndarray, frequencies_hz: Arra
                  max_points: int = 32, backend: str = "auto", sketch_size: int = 400,
                  seed: int = 0, training_count: int = 200,
                  training_designs: int | None = 8, separate_rhs: bool = False,
+                 training_nested_tol: float | None = None,
                  output_rows: Sequence[int] | None = None,
                  term_exponents: ArrayLike | None = None,
                  factorizer: Callable[[sp.csr_matrix], Any] | None = None,
@@ -347,6 +372,12 @@ def design_sweep(operator: AffineOperator, rhs: np.ndarray, frequencies_hz: Arra
         expansion samples are shared, and each right-hand side's moments (and
         sensitivities) go to its own basis, so that a reduced solve of ``k`` right-hand
         sides costs ``k m_1^3`` instead of ``(k m_1)^3``. Default False: one basis.
+    training_nested_tol : float, optional
+        Given, a training design's coordinates at the training frequencies come from a
+        reduced sweep of its projected system to this tolerance
+        (:meth:`DesignSweepResult.solve`'s ``nested_tol``), not from a solve of the whole
+        basis at each of them; frequencies where their indicator exceeds ``tol`` are
+        solved on the whole basis. Default None: the whole basis everywhere.
     term_exponents : array_like, shape (n_p, Q), optional
         Exponent of each design parameter in each term's scale (module docstring); given,
         every expansion sample adds the moment vectors' sensitivities to the parameters
@@ -380,7 +411,7 @@ def design_sweep(operator: AffineOperator, rhs: np.ndarray, frequencies_hz: Arra
             max_points=int(max_points), backend=backend, sketch_size=sketch_size, seed=seed,
             training_count=int(training_count), output_rows=rows, factorizer=factorizer,
             term_exponents=exponents, training_designs=training_designs,
-            separate_rhs=bool(separate_rhs))
+            separate_rhs=bool(separate_rhs), training_nested_tol=training_nested_tol)
         store = _open_checkpoint(checkpoint, fp, {"n": n, "n_designs": int(scales.shape[0]),
                                                   "n_frequencies": int(freqs.size),
                                                   "what": "design_sweep state"})
@@ -410,6 +441,9 @@ def design_sweep(operator: AffineOperator, rhs: np.ndarray, frequencies_hz: Arra
     active = (_spread_designs(scales, training_designs) if state is None
               else [int(d) for d in np.asarray(state["active"]).reshape(-1)])
     sample = (active[0], centre)
+    nested = None if training_nested_tol is None else _nested_at(
+        projection, operator.coefficients, freqs[train],
+        check.positive("training_nested_tol", training_nested_tol), 20)
     fresh = resumed == 0
     floor = False
     worst_value = np.inf
@@ -443,14 +477,16 @@ def design_sweep(operator: AffineOperator, rhs: np.ndarray, frequencies_hz: Arra
             del lu, matrix, design_operator
             points.append((float(design), float(omega_p)))
         tick = time.perf_counter()
-        worst_value, worst = _worst(projection, theta, train, scales, active, rows)
+        worst_value, worst = _worst(projection, theta, train, scales, active, rows,
+                                    nested, tol)
         validated = False
         if worst_value <= tol or _at_a_point(worst, omegas, points) or log["added"] == 0:
             # met (or at the floor) on the training designs: check the others once
             rest = [d for d in range(scales.shape[0]) if d not in active]
             if rest:
                 validated = True
-                value, where = _worst(projection, theta, train, scales, rest, rows)
+                value, where = _worst(projection, theta, train, scales, rest, rows,
+                                      nested, tol)
                 if value > tol:
                     active.append(where[0])       # that design trains from now on
                     worst_value, worst = value, where
