@@ -462,3 +462,21 @@ def test_the_studies_paper_model_is_the_library_one():
     from vibroacoustic.models.glider import PAPER_OPTIONS
 
     assert PAPER_MODEL.sweep_options() == dict(PAPER_OPTIONS)
+
+
+def test_a_panel_of_one_frequency_plots_a_marker(tmp_path):
+    """One frequency (a study run at one point): the plot shows it as a marker in a band
+    around it, with the shading above the resolved frequency, and matplotlib warns of no
+    singular axis."""
+    import warnings
+
+    from matplotlib.image import imread
+
+    from vibroacoustic.plotting import plot_panel
+
+    panel = Panel("one", "one point", np.array([800.0]), {"a": np.array([3.0])}, "dB",
+                  valid_up_to_hz=771.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        path = plot_panel(panel, tmp_path / "one.png")
+    assert imread(path).shape[0] > 100

@@ -24,9 +24,10 @@ def plot_panel(panel: Panel, path: str | os.PathLike[str], *, dpi: int = 130) ->
 
     fig = Figure(figsize=(6.4, 4.6 if panel.caption else 4.2), layout="constrained")
     ax = fig.add_subplot()
+    single = np.size(panel.freq_hz) == 1  # one frequency: a marker, not a line of no length
     for key, values in panel.curves.items():
         ax.plot(panel.freq_hz, np.abs(values) if np.iscomplexobj(values) else values,
-                label=key, linewidth=1.2)
+                label=key, linewidth=1.2, marker="o" if single else None)
     ax.set_xscale(panel.xscale)
     ax.set_xlabel(panel.xlabel)
     ax.set_ylabel(panel.ylabel)
@@ -36,6 +37,8 @@ def plot_panel(panel: Panel, path: str | os.PathLike[str], *, dpi: int = 130) ->
     else:
         ax.set_title(panel.title, fontsize="medium")
     low, high = float(panel.freq_hz[0]), float(panel.freq_hz[-1])
+    if single:
+        low, high = low / 1.1, high * 1.1
     ax.set_xlim(low, high)
     limit = panel.valid_up_to_hz
     if limit is not None and limit < high:
