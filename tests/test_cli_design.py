@@ -47,7 +47,7 @@ def test_design_command_writes_the_table_the_dataset_and_the_heat_map(tmp_path):
     (["--max-sag-mm", "-1"], "max_sag_m=-0.001 is not allowed"),
     (["--drives", "q"], "drive='q' is not allowed"),
     (["--freq-count", "0"], "freq_count=0 is not allowed"),
-    (["--bands", "0"], "frequency_bands=0 is not allowed"),
+    (["--bands", "0"], "bands=0 is not allowed"),
 ])
 def test_bad_design_options_are_refused_before_anything_is_written(tmp_path, capsys, extra,
                                                                    message):

@@ -141,11 +141,11 @@ def test_frequency_bands():
 
 
 @pytest.mark.parametrize("bands, match", [
-    (0, r"frequency_bands=0 is not allowed: a count must be >= 1"),
-    ([800.0], r"frequency_bands=\[800.0\] is not allowed: band edges must be increasing and "
+    (0, r"bands=0 is not allowed: a count must be >= 1"),
+    ([800.0], r"bands=\[800.0\] is not allowed: band edges must be increasing and "
               r"between the lowest and the highest frequency \(20, 700 Hz\)"),
     ([300.0, 200.0], r"band edges must be increasing"),
-    ("two", r"frequency_bands='two' is not allowed: must be a count or a sequence"),
+    ("two", r"bands='two' is not allowed: must be a count or a sequence"),
 ])
 def test_bad_bands_are_refused_before_any_solve(vacuum, monkeypatch, bands, match):
     monkeypatch.setattr(type(vacuum), "run", lambda *a, **k: pytest.fail("solved"))

@@ -236,22 +236,22 @@ def frequency_bands(bands: int | Sequence[float], freq_hz: np.ndarray) -> list[n
         the frequencies from its lower edge up to, not including, its upper one (the last
         band includes the highest frequency); a band that holds none is left out.
     freq_hz : ndarray
-        The study's frequencies, Hz, increasing.
+        The study's frequencies, Hz (in any order).
     """
     lo, hi = float(freq_hz.min()), float(freq_hz.max())
     if isinstance(bands, (int, np.integer)) and not isinstance(bands, bool):
         if bands < 1:
-            raise ValueError(f"frequency_bands={bands!r} is not allowed: a count must be >= 1")
+            raise ValueError(f"bands={bands!r} is not allowed: a count must be >= 1")
         inner = np.linspace(lo, hi, int(bands) + 1)[1:-1]
     else:
         try:
             inner = np.asarray(bands, dtype=float).reshape(-1)
         except (TypeError, ValueError):
-            raise ValueError(f"frequency_bands={bands!r} is not allowed: must be a count or "
+            raise ValueError(f"bands={bands!r} is not allowed: must be a count or "
                              "a sequence of band edges, Hz") from None
         if not np.all(np.isfinite(inner)) or np.any(np.diff(inner) <= 0) \
                 or np.any((inner <= lo) | (inner >= hi)):
-            raise ValueError(f"frequency_bands={bands!r} is not allowed: band edges must be "
+            raise ValueError(f"bands={bands!r} is not allowed: band edges must be "
                              f"increasing and between the lowest and the highest frequency "
                              f"({lo:g}, {hi:g} Hz)")
     band = np.searchsorted(inner, freq_hz, side="right")
