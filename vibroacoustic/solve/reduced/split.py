@@ -4,8 +4,11 @@ With ``k`` right-hand sides (the glider's drive directions) one shared basis hol
 moments of all of them, ``m = k m_1`` vectors, and every reduced solve costs ``m^3``. The
 responses to different drives need different vectors (an axial force excites other modes
 than a vertical one), so a basis per right-hand side, ``m_1`` vectors each, solves the same
-systems for ``k m_1^3``: ``k^2`` times less. The expansion samples (the factorisations)
-stay shared; each right-hand side's moments go to its own :class:`Projection`.
+systems for ``k m_1^3``: ``k^2`` times less if the drives need disjoint vectors. The
+expansion samples (the factorisations) stay shared; each right-hand side's moments go to
+its own :class:`Projection`. Whether it pays depends on how far the drives' bases overlap:
+on the coarse glider, drives x and z need 590 and 599 vectors each where one basis for
+both needs 930, and the split is dearer (``benchmarks/README.md``).
 
 :class:`SplitProjection` keeps the parts and gives their union the interface of one
 projection: the basis is ``[V_1, ..., V_k]`` and the coordinates of right-hand side ``j``
