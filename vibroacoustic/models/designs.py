@@ -439,13 +439,11 @@ def _band_sweep(sweep: GliderSweep, configuration: str, operator: DesignOperator
     replaced = 0
     tick = time.perf_counter()
     for u in range(len(scales)):
-        coords, ind = result.solve(u, nested_tol=nested_tol or None)
-        # where the nested sweep's solution misses the full system's tolerance (its own
-        # residual does not see how small the wing's response is), solve the shared basis
-        missed = np.flatnonzero(ind > tol)
-        if missed.size and nested_tol:
-            coords[..., missed], ind[missed] = result.solve(u, missed)
-            replaced += int(missed.size)
+        if nested_tol:
+            coords, ind, count = result.solve_nested(u, tol, nested_tol=nested_tol)
+            replaced += count
+        else:
+            coords, ind = result.solve(u)
         worst[u], worst_hz[u] = float(ind.max()), freqs[int(np.argmax(ind))]
         per_design.append(evaluate(coords, freqs))
     k = len(sweep.drives)

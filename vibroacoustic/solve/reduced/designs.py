@@ -171,6 +171,36 @@ class DesignSweepResult:
                             nested_moments)(self.term_scales[design])
         return coords, projection.indicator(theta, coords, self._output_rows)
 
+    def solve_nested(self, design: int, tol: float, *, nested_tol: float,
+                     nested_moments: int = 20) -> tuple[np.ndarray, np.ndarray, int]:
+        """One design at every frequency by :meth:`solve` with ``nested_tol``, and on the
+        whole basis at the frequencies where that indicator exceeds ``tol`` (the nested
+        sweep's own residual does not see how small the output rows' response is).
+
+        Returns
+        -------
+        coordinates, indicator :
+            As :meth:`solve`.
+        replaced : int
+            Frequencies solved on the whole basis.
+        """
+        coords, indicator = self.solve(design, nested_tol=nested_tol,
+                                       nested_moments=nested_moments)
+        assert self._projection is not None and self._theta is not None
+        replaced = _solve_where_missed(self._projection, self._theta * self.term_scales[design],
+                                       coords, indicator, self._output_rows, tol)
+        return coords, indicator, replaced
+
+
+def _solve_where_missed(projection: SplitProjection, theta: np.ndarray, coords: np.ndarray,
+                        indicator: np.ndarray, rows: np.ndarray | None, tol: float) -> int:
+    """Where ``indicator`` exceeds ``tol``, the whole basis's solve in place of ``coords``
+    and ``indicator`` (at the rows of ``theta``); how many frequencies that was."""
+    missed = np.flatnonzero(indicator > tol)
+    if missed.size:
+        coords[..., missed], indicator[missed] = projection.solve(theta[missed], rows)
+    return int(missed.size)
+
 
 def _nested_at(projection: SplitProjection, coefficients: Sequence[Any], freqs: np.ndarray,
                tol: float, n_moments: int) -> Callable[[np.ndarray], np.ndarray]:
@@ -267,10 +297,9 @@ def _worst(projection: SplitProjection, theta: np.ndarray, train: np.ndarray,
         if nested is None:
             _, indicator = projection.solve(t, rows)
         else:
-            indicator = projection.indicator(t, nested(scales[d]), rows)
-            missed = np.flatnonzero(indicator > tol)
-            if missed.size:
-                indicator[missed] = projection.solve(t[missed], rows)[1]
+            coords = nested(scales[d])
+            indicator = projection.indicator(t, coords, rows)
+            _solve_where_missed(projection, t, coords, indicator, rows, tol)
         i = int(np.argmax(indicator))
         if indicator[i] > worst_value:
             worst_value, worst = float(indicator[i]), (int(d), int(train[i]))
