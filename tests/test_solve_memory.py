@@ -36,7 +36,7 @@ def test_returns_positive_int():
 def test_one_probe_for_the_iterative_path():
     assert iterative_probe is memory.available_memory_bytes
     assert memory.__all__ == ["available_memory_bytes", "out_of_core_folder",
-                              "out_of_core_free_bytes"]
+                              "out_of_core_free_bytes", "release_freed_memory"]
 
 
 def test_out_of_core_folder_follows_mumps(monkeypatch, tmp_path):
@@ -105,3 +105,35 @@ def test_choose_solver_sizes_against_the_probe(monkeypatch):
     monkeypatch.setitem(sys.modules, "psutil", _fake_psutil(10**12))
     choice = choose_solver(sp.identity(10, format="csr"))
     assert choice.memory_bytes == 10**12 and choice.kind == "direct"
+
+
+def _resident_bytes():
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux") or os.uname().machine != "x86_64",
+                    reason="glibc's malloc_trim and /proc/self/statm: Linux only")
+def test_release_freed_memory_returns_the_heap_to_the_system():
+    """The heap pages freed by many medium-sized arrays go back to the system.
+
+    64 KiB arrays lie below glibc's mmap threshold (128 KiB), so they come from the heap.
+    The test frees every other one of 4,000 arrays (250 MiB), so the heap top cannot shrink
+    by itself. The freed half's pages (125 MiB) are resident until ``malloc_trim``; the test
+    asks for 60 MiB back, half of what the trim should return, since the interpreter may
+    reuse some freed chunks before the call.
+    """
+    import numpy as np
+
+    chunks = [np.ones(8192) for _ in range(4000)]  # 8192 float64 = 64 KiB each
+    del chunks[::2]
+    before = _resident_bytes()
+    assert memory.release_freed_memory()
+    assert before - _resident_bytes() > 60 * 2**20
+    assert len(chunks) == 2000  # still alive: only the freed half went back
+
+
+def test_release_freed_memory_without_malloc_trim(monkeypatch):
+    """A C library without malloc_trim (macOS, musl) is not an error: it returns False."""
+    monkeypatch.setattr(memory.ctypes, "CDLL", lambda name: types.SimpleNamespace())
+    assert memory.release_freed_memory() is False

@@ -42,6 +42,7 @@ from geometry.sizing import MeshSizing, sizing_preset
 from .. import _validate as check
 from ..materials import MEDIA, FluidMaterial
 from ..physics.box_pml import MIN_LAYER_WAVELENGTHS
+from ..solve.memory import release_freed_memory
 from .glider import GliderSweep
 from .glider_result import GliderSweepResult
 
@@ -177,6 +178,7 @@ def sweep_in_bands(bands: Sequence[Mapping[str, Any]], frequencies_hz: Sequence[
         reports.append(report)
         start = float(end)
         del sweep  # its matrices, before the next band's are assembled
+        release_freed_memory()
     if not parts:
         raise ValueError(f"no band's mesh resolves any of frequencies_hz "
                          f"({freq.min():g}-{freq.max():g} Hz): {reports}")

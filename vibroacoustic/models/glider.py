@@ -96,7 +96,7 @@ from ..solve.frequency import (
     resolve_method,
     sweep_many,
 )
-from ..solve.memory import available_memory_bytes
+from ..solve.memory import available_memory_bytes, release_freed_memory
 from ..system.affine import AffineOperator
 from ..system.coupled import COUPLINGS
 from .drives import DEFAULT_DRIVES, DRIVES, check_drives, drive_load
@@ -312,6 +312,7 @@ class GliderSweep:
         self.n_full = int(self.load.shape[0])
         self.response = SurfaceAcceleration(self.mesh, self.structure.facets(names.WING_FRONT))
         self.assembly_time_s = time.perf_counter() - assembly_start
+        release_freed_memory()  # the assembly's temporaries, before any factorisation
         self.setup_time_s = time.perf_counter() - start
         logger.info("glider sweep (%s, %s): %d unknowns, set up in %.2f s", medium,
                     list(self.configurations), self.active.size, self.setup_time_s)

@@ -21,10 +21,14 @@ taken into account.
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
+import gc
 import logging
 import os
 
-__all__ = ["available_memory_bytes", "out_of_core_folder", "out_of_core_free_bytes"]
+__all__ = ["available_memory_bytes", "out_of_core_folder", "out_of_core_free_bytes",
+           "release_freed_memory"]
 
 logger = logging.getLogger(__name__)
 
@@ -108,3 +112,29 @@ def out_of_core_free_bytes() -> int:
         return int(shutil.disk_usage(out_of_core_folder()).free)
     except OSError:
         return 0
+
+
+def release_freed_memory() -> bool:
+    """Collect garbage and hand the C heap's freed pages back to the operating system.
+
+    Assembly allocates and frees many medium-sized arrays (element matrices, triplets), which
+    glibc takes from its heap and keeps there once freed. A factorisation's workspace is one
+    large allocation that glibc maps afresh, so it cannot reuse those pages: without this
+    call they count twice at the peak. Measured on the coarse glider's finest air band
+    (239,655 unknowns, one configuration): 6.8 GiB resident after the set-up, 4.3 GiB after
+    this call; the band's peak fell from 11.5 to 10.4 GiB, and what the two bands before it
+    left resident from 5.5 to 0.2 GiB.
+
+    Returns
+    -------
+    bool
+        Whether memory was handed back: ``False`` where the C library has no
+        ``malloc_trim`` (not glibc: macOS, Windows, musl) or had nothing to return.
+    """
+    gc.collect()
+    try:
+        trim = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").malloc_trim
+    except (OSError, AttributeError):
+        return False
+    trim.argtypes = [ctypes.c_size_t]
+    return bool(trim(0))
