@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from .. import _validate as check
+from ..solve.direct import BACKENDS
 from ..materials import (
     RUBBER_VISCOELASTIC,
     FluidMaterial,
@@ -327,7 +328,7 @@ def parse_case(data: Mapping[str, Any], *, base_dir: str | Path = ".",
     solver_table = read.section(data, "solver", "") or {}
     read.check_keys(solver_table, "solver", ["backend", "min_elements_per_wavelength"])
     solver = SolverSpec(read.string(solver_table, "backend", "solver",
-                                    ("auto", "mumps", "superlu"), default="auto"),
+                                    ("auto",) + BACKENDS, default="auto"),
                         read.number(solver_table, "min_elements_per_wavelength", "solver",
                                     default=3.0))
 

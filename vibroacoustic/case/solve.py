@@ -53,6 +53,16 @@ def _sweep(model: CaseModel, freqs: np.ndarray, executor: Any
     return {k: result.outputs[k] for k in model.outputs.names}, solver
 
 
+def _writes_files(case: Case) -> bool:
+    """Whether this process writes the results: all but the first process of a
+    ``backend = "petsc"`` run under ``mpirun`` solved the same system and leave it to it."""
+    if case.solver.backend != "petsc":
+        return True
+    from ..solve.petsc import mpi_rank_and_size
+
+    return mpi_rank_and_size()[0] == 0
+
+
 def _executor(scheduler: Any, n_workers: Any) -> Any:
     from ..solve.frequency import Executor
 
@@ -112,7 +122,7 @@ def solve_case(case_or_path: Case | str | Path, out_dir: str | Path | None = Non
     metadata = _metadata(model, freqs, solver_meta, list(columns))
     metadata["wall_time_s"] = round(time.perf_counter() - start, 3)
     paths: tuple[Path, ...] = ()
-    if out_dir is not None:
+    if out_dir is not None and _writes_files(case):
         out = Path(out_dir)
         with result_folder(out) as written:
             panel = Panel("results", case.name, freqs, columns, "see metadata.json: columns")

@@ -1,6 +1,6 @@
 """Direct sparse LU: factorise once, solve many right-hand sides.
 
-Two back-ends:
+Three back-ends:
 
 ``"mumps"``
     MUMPS through ``python-mumps`` (the default when it imports). Measured on the
@@ -11,6 +11,9 @@ Two back-ends:
     ``permc_spec="MMD_AT_PLUS_A"``, ``diag_pivot_thresh=0.01`` and
     ``SymmetricMode=True`` (the default options did not finish a 50 k-DOF 3-D system in
     two minutes). The automatic fallback.
+``"petsc"``
+    MUMPS through PETSc (``petsc4py``, :mod:`vibroacoustic.solve.petsc`): one system over
+    the processes of ``mpirun``, block low-rank factors. Chosen by name only.
 
 :func:`factorize` returns a :class:`Factorization` whose :attr:`~Factorization.metadata`
 (back-end, options, size, timings, versions) goes into every result file.
@@ -21,6 +24,7 @@ from __future__ import annotations
 import ctypes
 import functools
 import importlib
+import importlib.util
 import logging
 import os
 import re
@@ -51,8 +55,9 @@ __all__ = [
 
 logger = logging.getLogger(__name__)
 
-#: Back-end names in order of preference.
-BACKENDS = ("mumps", "superlu")
+#: Back-end names in order of preference (``"auto"`` takes the first that imports; it never
+#: takes ``"petsc"``, which is for MPI runs and block low-rank factors).
+BACKENDS = ("mumps", "superlu", "petsc")
 
 #: SuperLU options that make 3-D systems tractable (see module docstring).
 SUPERLU_OPTIONS: dict[str, Any] = {
@@ -102,13 +107,15 @@ def available_backends() -> tuple[str, ...]:
                 _import_mumps()
             except ImportError:
                 continue
+        if name == "petsc" and importlib.util.find_spec("petsc4py") is None:
+            continue  # looked up, not imported: importing it starts MPI
         names.append(name)
     return tuple(names)
 
 
 def default_backend() -> str:
     """The back-end ``factorize(..., backend="auto")`` picks: MUMPS if present, else SuperLU."""
-    return available_backends()[0]
+    return next(name for name in available_backends() if name != "petsc")
 
 
 def _as_square_matrix(matrix: Any) -> sp.csc_matrix:
@@ -122,6 +129,8 @@ def _as_square_matrix(matrix: Any) -> sp.csc_matrix:
         raise ValueError(f"matrix.shape={a.shape} is not allowed: must be square and non-empty")
     if a.dtype.kind not in "fc":
         a = a.astype(float)
+    if not a.data.flags.c_contiguous:  # e.g. the real part of a complex matrix: SuperLU refuses it
+        a = a.copy()
     if not np.all(np.isfinite(a.data)):
         raise ValueError("matrix has NaN or infinite entries: not allowed")
     return a
@@ -332,7 +341,8 @@ class MumpsFactorization(Factorization):
         return {"scipy": scipy.__version__, "python-mumps": str(mumps.__version__)}
 
 
-_CLASSES = {"mumps": MumpsFactorization, "superlu": SuperLUFactorization}
+_CLASSES: dict[str, type[Factorization]] = {"mumps": MumpsFactorization,
+                                            "superlu": SuperLUFactorization}
 _DEFAULT_OPTIONS = {"mumps": MUMPS_OPTIONS, "superlu": SUPERLU_OPTIONS}
 
 
@@ -343,11 +353,14 @@ def factorize(matrix: MatrixLike, backend: str = "auto", **options: Any) -> Fact
     ----------
     matrix : scipy.sparse matrix or numpy.ndarray
         Square, real or complex, symmetric or not.
-    backend : {"auto", "mumps", "superlu"}
-        ``"auto"`` takes MUMPS when python-mumps imports, else tuned SuperLU.
+    backend : {"auto", "mumps", "superlu", "petsc"}
+        ``"auto"`` takes MUMPS when python-mumps imports, else tuned SuperLU; ``"petsc"``
+        (by name only) is MUMPS through PETSc, also under ``mpirun``
+        (:class:`~vibroacoustic.solve.petsc.PetscFactorization`).
     **options
         Back-end options overriding the defaults (:data:`MUMPS_OPTIONS`, e.g.
-        ``ordering="amd"``; :data:`SUPERLU_OPTIONS`, e.g. ``permc_spec="COLAMD"``).
+        ``ordering="amd"``; :data:`SUPERLU_OPTIONS`, e.g. ``permc_spec="COLAMD"``;
+        :data:`~vibroacoustic.solve.petsc.PETSC_OPTIONS`, e.g. ``blr_tolerance=1e-8``).
 
     Returns
     -------
@@ -361,5 +374,10 @@ def factorize(matrix: MatrixLike, backend: str = "auto", **options: Any) -> Fact
     name = default_backend() if backend == "auto" else backend
     if name == "mumps":
         _import_mumps()  # raise the install hint before any work
+    if name == "petsc":
+        from .petsc import PetscFactorization, import_petsc
+
+        import_petsc()  # the install hint before any work
+        return PetscFactorization(a, dict(options))
     opts = {**_DEFAULT_OPTIONS[name], **options}
     return _CLASSES[name](a, opts)

@@ -90,7 +90,7 @@ class Direct:
 
     Parameters
     ----------
-    backend : {"auto", "mumps", "superlu"}
+    backend : {"auto", "mumps", "superlu", "petsc"}
         Direct solver (:func:`vibroacoustic.solve.direct.factorize`), resolved once so that
         every chunk uses the same one.
     solver_options : mapping, optional

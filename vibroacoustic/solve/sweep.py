@@ -120,7 +120,7 @@ def direct_sweep(
         worker for the solution ``x`` at angular frequency ``omega`` (rad/s); only these
         travel back and are stored. Same names and shapes at every frequency. Default
         ``{"x": x}``. Must be serialisable by cloudpickle (a lambda or closure will do).
-    backend : {"auto", "mumps", "superlu"}
+    backend : {"auto", "mumps", "superlu", "petsc"}
         Direct solver (:func:`vibroacoustic.solve.direct.factorize`). ``"auto"`` is
         resolved here, once, so that every chunk uses the same back-end.
     solver_options : mapping, optional
