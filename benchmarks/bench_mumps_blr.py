@@ -1,5 +1,9 @@
 """MUMPS block low-rank (BLR) factorisation against full rank, on the glider's own matrix.
 
+``--binding petsc`` runs every case through PETSc's MUMPS interface instead (the
+``"petsc"`` back-end, :mod:`vibroacoustic.solve.petsc`), on the default threads and stack,
+and ``--refinement K`` adds ``K`` steps of iterative refinement to each BLR solve.
+
 The glider's coupled operator ``A(omega)`` (two-stage isolation, water by default) at one
 frequency, symmetrically scaled as the reduced sweep scales it, factorised by python-mumps in core, full rank and with BLR
 (``ICNTL(35) = 2``, tolerance ``CNTL(7) = eps``), each in its own process. Printed per run:
@@ -18,6 +22,7 @@ Usage::
 
     python benchmarks/bench_mumps_blr.py [--mesh coarse] [--medium water] [--hz 1000]
                                          [--eps 1e-8 1e-6 1e-4]
+                                         [--binding python-mumps|petsc] [--refinement 2]
 """
 
 from __future__ import annotations
@@ -59,17 +64,42 @@ print(json.dumps({"factor_s": seconds, "entries": int(info[35] if eps > 0 else i
                   "residual": float(np.linalg.norm(a @ x - b) / np.linalg.norm(b))}))
 """
 
+PETSC_CHILD = r"""
+import json, sys, time
+import numpy as np, scipy.sparse as sp
+from vibroacoustic.solve.direct import factorize
+data = np.load(sys.argv[1])
+a = sp.csc_matrix(sp.csr_matrix((data["data"], data["indices"], data["indptr"]),
+                                shape=tuple(data["shape"])))
+b = data["b"]
+eps, steps = float(sys.argv[2]), int(sys.argv[4])
+start = time.perf_counter()
+lu = factorize(a, backend="petsc", blr_tolerance=eps if eps > 0 else None,
+               refinement_steps=steps if eps > 0 else 0)
+seconds = time.perf_counter() - start
+x = lu.solve(b)
+meta = lu.metadata
+np.save(sys.argv[3], x)
+print(json.dumps({"factor_s": seconds,
+                  "entries": meta["compressed_entries"] or meta["factor_entries"],
+                  "full_entries": meta["factor_entries"], "memory_mb": meta["memory_mb"],
+                  "residual": float(np.linalg.norm(a @ x - b) / np.linalg.norm(b))}))
+"""
+
 
 def _unlimited_stack() -> None:
     resource.setrlimit(resource.RLIMIT_STACK, (resource.RLIM_INFINITY, resource.RLIM_INFINITY))
 
 
-def _run(matrix_file: Path, eps: float, threads: int | None, out: Path) -> dict:
+def _run(matrix_file: Path, eps: float, threads: int | None, out: Path, binding: str,
+         refinement: int) -> dict:
     env = dict(os.environ)
     if threads is not None:
         env["OMP_NUM_THREADS"] = str(threads)
         env["OPENBLAS_NUM_THREADS"] = str(threads)
-    done = subprocess.run([sys.executable, "-c", CHILD, str(matrix_file), repr(eps), str(out)],
+    child = [CHILD] if binding == "python-mumps" else [PETSC_CHILD]
+    done = subprocess.run([sys.executable, "-c", *child, str(matrix_file), repr(eps), str(out),
+                           str(refinement)],
                           env=env, capture_output=True, text=True, preexec_fn=_unlimited_stack)
     if done.returncode != 0:
         return {"error": f"exit status {done.returncode} {done.stderr.strip()[-200:]}"}
@@ -82,7 +112,15 @@ def main() -> None:
     parser.add_argument("--medium", default="water")
     parser.add_argument("--hz", type=float, default=1000.0)
     parser.add_argument("--eps", type=float, nargs="+", default=[1e-8, 1e-6, 1e-4])
+    parser.add_argument("--binding", choices=("python-mumps", "petsc"), default="python-mumps")
+    parser.add_argument("--refinement", type=int, default=0,
+                        help="iterative refinement steps of each BLR solve (petsc only)")
+    parser.add_argument("--threads", type=int, default=1,
+                        help="OpenMP threads of the BLR runs (python-mumps crashes on more)")
     args = parser.parse_args()
+    if args.refinement and args.binding != "petsc":
+        parser.error(f"--refinement {args.refinement} is not allowed with --binding "
+                     f"{args.binding}: only the petsc binding refines")
 
     from vibroacoustic.models.glider import GliderSweep
     from vibroacoustic.solve.reduced.projection import unknown_scaling
@@ -105,14 +143,20 @@ def main() -> None:
         matrix_file = folder / "a.npz"
         np.savez(matrix_file, data=matrix.data, indices=matrix.indices, indptr=matrix.indptr,
                  shape=np.array(matrix.shape), b=load)
-        runs = [("full rank, default threads", 0.0, None), ("full rank, 1 thread", 0.0, 1)]
-        runs += [(f"BLR eps = {eps:g}, 1 thread", eps, 1) for eps in args.eps]
+        threads = args.threads
+        runs = [("full rank, default threads", 0.0, None),
+                (f"full rank, {threads} thread(s)", 0.0, threads)]
+        runs += [(f"BLR eps = {eps:g}, {threads} thread(s)"
+                  + (f", {args.refinement} refinements" if args.refinement else ""), eps, threads)
+                 for eps in args.eps]
         results = {}
-        for label, eps, threads in runs:
-            results[label] = _run(matrix_file, eps, threads, folder / f"x{len(results)}.npy")
+        print(f"binding {args.binding}")
+        for label, eps, n_threads in runs:
+            results[label] = _run(matrix_file, eps, n_threads, folder / f"x{len(results)}.npy",
+                                  args.binding, args.refinement)
             results[label]["x"] = folder / f"x{len(results) - 1}.npy"
         reference = np.load(results["full rank, default threads"]["x"])
-        base = results["full rank, 1 thread"]
+        base = results[f"full rank, {threads} thread(s)"]
         print(f"{'run':<28} {'factor s':>9} {'entries':>12} {'MB':>7} {'residual':>10} "
               f"{'wing diff':>10} {'time/1-thread full':>19} {'entries/full':>13}")
         for label, r in results.items():

@@ -104,6 +104,27 @@ def test_out_of_core_factors_solve_the_same(system, tmp_path, monkeypatch):
     assert _error(factorize(a, backend="petsc", out_of_core=True).solve(b), x0) < 1e-12
 
 
+def _resident_bytes():
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+@pytest.mark.skipif(not Path("/proc/self/statm").exists(), reason="needs /proc (Linux)")
+def test_a_dropped_factorisation_returns_its_memory(system):
+    """A factorisation's MUMPS memory goes with the object: left to petsc4py's garbage
+    collection it stayed (measured: +170 MB per factorisation of this system, 5 in a row
+    grew the process from 0.30 to 0.98 GB; with the explicit destroy, 0.30 to 0.30 GB).
+    Allowed: 100 MB over five factorisations, less than one leaked factorisation."""
+    a, _, b = system
+    factorize(a, backend="petsc").solve(b)  # PETSc's own one-off allocations
+    before = _resident_bytes()
+    for _ in range(5):
+        lu = factorize(a, backend="petsc")
+        lu.solve(b)
+        del lu
+    assert _resident_bytes() - before < 100 * 2**20
+
+
 @pytest.mark.parametrize("options, message", [
     ({"blr_tolerance": 2.0}, r"blr_tolerance=2.0 is not allowed: must be None"),
     ({"blr_tolerance": 0}, r"blr_tolerance=0 is not allowed"),

@@ -11,8 +11,8 @@ sequential python-mumps back-end does not:
   factors over the processes. :meth:`PetscFactorization.solve` returns the whole solution
   on every process, so the code after it (reduced bases, outputs) runs unchanged. The
   assembled matrix is still built by every process: the factors, not the matrix, are what
-  outgrow one machine (7 GB of factors against 0.2 GB of matrix for the reference glider's
-  air box, ``docs/glider_study.md``).
+  outgrow one machine (the reference glider in vacuo: 3.2 GB of MUMPS memory against
+  0.3 GB for its 14.9 M nonzeros at one frequency, ``docs/cluster.md``).
 * **Block low-rank (BLR) factors**, ``blr_tolerance=eps``: MUMPS's ``ICNTL(35) = 2``,
   ``CNTL(7) = eps``, the dropping tolerance of the compressed blocks (relative). Through
   PETSc these run with the default stack and threads, where python-mumps 0.0.4 crashed
@@ -156,6 +156,17 @@ class PetscFactorization(Factorization):
         self._work = self._matrix.createVecs()
         self._gather, self._gathered = petsc.Scatter.toAll(self._work[0])
         self._petsc = petsc
+
+    def __del__(self) -> None:
+        # petsc4py frees an object's PETSc memory only when it is destroyed; left to the
+        # garbage collector, each factorisation's MUMPS memory stayed (measured: 170 MB a
+        # factorisation of a 27,000-unknown system, never returned).
+        for name in ("_gather", "_gathered", "_ksp", "_factor_matrix", "_matrix"):
+            petsc_object = self.__dict__.pop(name, None)
+            if petsc_object is not None:
+                petsc_object.destroy()
+        for vector in self.__dict__.pop("_work", ()):
+            vector.destroy()
 
     def _solve(self, rhs: np.ndarray) -> np.ndarray:
         columns = rhs.reshape(rhs.shape[0], -1)
