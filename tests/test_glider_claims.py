@@ -4,7 +4,8 @@ on the paper's model (:data:`PAPER`: undamped, all aluminium, axial drive, mean 
 One fixture (once per session, also under xdist) runs the coarse glider in vacuo and in
 water, all three isolation configurations, at the frequencies below (direct solves), and
 the lumped 3-DOF model of :mod:`vibroacoustic.lumped.glider` (two ring solves): 27 solves in
-vacuo (26 547 unknowns), 24 in water (44 414). Measured (2026-12-12, MUMPS, meshes cached,
+vacuo (26 547 unknowns), 21 in water (44 414; up to 1250 Hz, below the 1452 Hz its
+fluid mesh resolves). Measured (2026-12-12, MUMPS, meshes cached,
 single-threaded with ``OMP_NUM_THREADS=1``) on a grid of the same size: 152 s of CPU,
 i.e. 2.5 minutes of one core (204 s wall on the shared 2-core machine at a load average
 of 6.5).
@@ -37,7 +38,9 @@ from vibroacoustic.models.glider import CONFIGURATIONS, PAPER_OPTIONS, GliderSwe
 pytestmark = pytest.mark.xdist_group("paper_glider_sweeps")
 
 VACUUM_HZ = (10.0, 150.0, 200.0, 250.0, 300.0, 700.0, 1000.0, 1500.0, 2000.0)
-WATER_HZ = (150.0, 200.0, 300.0, 500.0, 700.0, 1000.0, 1250.0, 2000.0)
+#: In water no point above 1452 Hz, where the coarse fluid mesh stops resolving the wave
+#: (fewer than 3 P2 elements per wavelength on its longest edge; 2.18 at 2 kHz).
+WATER_HZ = (150.0, 200.0, 300.0, 500.0, 700.0, 1000.0, 1250.0)
 ISOLATED = ("single_stage", "two_stage")
 
 
@@ -50,11 +53,8 @@ PAPER = PAPER_OPTIONS
 def _compute():
     vacuum = GliderSweep(CONFIGURATIONS, medium="vacuum", **PAPER).run(
         VACUUM_HZ, progress=False, method="direct")
-    # The coarse water mesh has 2.18 P2 elements per wavelength on its longest edge at
-    # 2 kHz, below the 3 the sweep asks for: it says so, and that is checked here.
-    with pytest.warns(UserWarning, match="P2 elements per wavelength at 2000 Hz in water"):
-        water = GliderSweep(CONFIGURATIONS, medium="water", **PAPER).run(
-            WATER_HZ, progress=False, method="direct")
+    water = GliderSweep(CONFIGURATIONS, medium="water", **PAPER).run(
+        WATER_HZ, progress=False, method="direct")
     lumped = lumped_glider(rubber=RUBBER, buoyancy="paper", structure=ALUMINIUM)
     freq = np.asarray(VACUUM_HZ)
     lumped_accel = {c: lumped.wing_acceleration(c, freq) for c in CONFIGURATIONS}
@@ -178,7 +178,8 @@ def test_two_stage_beats_single_stage_in_water(runs):
     gave 9.4 dB there, so the point is near a resonance and is left off the grid); from
     300 Hz up it is 9.0 dB or more. Below 250 Hz the two stage amplifies more (200 Hz:
     -1.6 / +0.6 dB), as in vacuo. Asserted: two < single from 300 Hz up, by more than
-    5 dB (smallest margin on this grid 9.0 dB, at 300 Hz).
+    5 dB (smallest margin on this grid 9.0 dB, at 300 Hz), up to 1250 Hz: the 2 kHz
+    values above are the study's on a fluid mesh that no longer resolves the wave.
     """
     result = runs["water"]
     freq = result.freq_hz
