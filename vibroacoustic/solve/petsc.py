@@ -40,13 +40,17 @@ import numpy as np
 import scipy
 import scipy.sparse as sp
 
-from .direct import Factorization
+from .factorization import Factorization
 
 __all__ = ["PETSC_OPTIONS", "PetscFactorization", "import_petsc", "mpi_rank_and_size"]
 
 #: Default options of the ``"petsc"`` back-end (see the module docstring).
 PETSC_OPTIONS: dict[str, Any] = {"blr_tolerance": None, "refinement_steps": 0,
                                  "out_of_core": False, "pivot_tol": 0.01}
+
+
+#: MUMPS's ``INFOG(7)``: the ordering its analysis used.
+_ORDERINGS = {0: "amd", 1: "given", 2: "amf", 3: "scotch", 4: "pord", 5: "metis", 6: "qamd"}
 
 
 def import_petsc() -> Any:
@@ -108,7 +112,8 @@ class PetscFactorization(Factorization):
 
     :attr:`metadata` adds ``mpi_processes``, the factors' entries (``INFOG(29)``, and
     ``INFOG(35)`` after compression), MUMPS's memory in MB (``INFOG(22)`` in all,
-    ``INFOG(21)`` on the largest process) and the PETSc version.
+    ``INFOG(21)`` on the largest process), the ordering MUMPS chose (``INFOG(7)``) and the
+    PETSc version.
     """
 
     backend = "petsc"
@@ -192,7 +197,9 @@ class PetscFactorization(Factorization):
                 "factor_entries": int(factor.getMumpsInfog(29)),
                 "compressed_entries": int(factor.getMumpsInfog(35)) if blr else None,
                 "memory_mb": int(factor.getMumpsInfog(22)),
-                "memory_mb_largest_process": int(factor.getMumpsInfog(21))}
+                "memory_mb_largest_process": int(factor.getMumpsInfog(21)),
+                "ordering": _ORDERINGS.get(int(factor.getMumpsInfog(7)),
+                                           str(factor.getMumpsInfog(7)))}
 
     def _versions(self) -> dict[str, str]:
         petsc4py = importlib.import_module("petsc4py")
