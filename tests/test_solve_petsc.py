@@ -6,7 +6,9 @@ skipped without it. Exact solutions: a manufactured one (``b = A x0`` for a rand
 on a complex shifted 3-D Laplacian, whose condition number (about 2e3 at n = 27,000) puts
 a backward-stable LU's forward error near 1e-13; and the breathing aluminium shell in water
 of ``examples/shell_in_water.toml`` (Junger & Feit, via ``tests/test_case_file.py``'s
-closed form), solved by ``vibroacoustic solve`` on one and on two MPI processes.
+closed form), solved by ``vibroacoustic solve`` on one and on two MPI processes; and the
+hysteretic chain of ``tests/test_reduced_sweep.py`` (modal closed form), swept by the
+reduced-order sweep on two MPI processes.
 """
 
 from __future__ import annotations
@@ -185,3 +187,44 @@ def test_two_mpi_processes_solve_the_case_as_one(tmp_path):
                                         sound_speed=WATER.sound_speed)
         exact = 0.5 * z0.real * abs(omega * u_a) ** 2 * 4 * np.pi * A ** 2
         assert abs(10 * np.log10(serial.columns["sound_power_w"][i] / exact)) < 0.05
+
+
+REDUCED_SCRIPT = """
+import json, sys
+import numpy as np
+sys.path.insert(0, sys.argv[2])
+from test_reduced_sweep import FREQS, N, _chain, _force
+from vibroacoustic.solve.petsc import mpi_rank_and_size
+from vibroacoustic.solve.reduced import reduced_sweep
+result = reduced_sweep(_chain(), _force(), FREQS, output_rows=[N - 1], backend="petsc")
+rank, size = mpi_rank_and_size()
+np.save(f"{sys.argv[1]}/tip{rank}.npy", result.restrict([N - 1])[0])
+with open(f"{sys.argv[1]}/points{rank}.json", "w") as f:
+    json.dump({"size": size, "expansion_hz": result.expansion_hz}, f)
+"""
+
+
+def test_a_reduced_sweep_on_two_mpi_processes(tmp_path):
+    """The reduced sweep of tests/test_reduced_sweep.py's hysteretic chain (400 frequencies
+    over about 40 resonances) on ``mpirun -n 2``: both processes choose the same
+    expansion points (each gets the whole solution of every factorisation, so their
+    greedy decisions agree) and the tip response is within 0.01 dB of the modal closed
+    form, as the sequential sweep's test asks."""
+    import json
+
+    from test_reduced_sweep import FREQS, N, _force, _modal, _tip
+
+    script = tmp_path / "reduced.py"
+    script.write_text(REDUCED_SCRIPT)
+    env = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
+           "OMP_NUM_THREADS": "1"}
+    run = subprocess.run(_mpirun() + [sys.executable, str(script), str(tmp_path),
+                                      str(Path(__file__).parent)],
+                         env=env, capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr[-3000:]
+    points = [json.loads((tmp_path / f"points{r}.json").read_text()) for r in (0, 1)]
+    assert points[0]["size"] == 2 and points[0]["expansion_hz"] == points[1]["expansion_hz"]
+    tips = [np.load(tmp_path / f"tip{r}.npy") for r in (0, 1)]
+    np.testing.assert_array_equal(tips[0], tips[1])
+    exact = np.array([_tip(_modal(_force(), 2 * np.pi * f))[0] for f in FREQS])
+    assert np.abs(20 * np.log10(np.abs(tips[0]) / exact)).max() < 0.01
