@@ -212,7 +212,7 @@ def test_a_reduced_sweep_on_two_mpi_processes(tmp_path):
     form, as the sequential sweep's test asks."""
     import json
 
-    from test_reduced_sweep import FREQS, N, _force, _modal, _tip
+    from test_reduced_sweep import FREQS, _force, _modal, _tip
 
     script = tmp_path / "reduced.py"
     script.write_text(REDUCED_SCRIPT)
