@@ -177,3 +177,16 @@ def test_mumps_goes_out_of_core_where_its_estimate_does_not_fit(tmp_path, monkey
         factorize(a, backend="mumps", memory_bytes=estimate["out_of_core"] / 2)
     with pytest.raises(ValueError, match="out_of_core='yes' is not allowed"):
         factorize(a, backend="mumps", out_of_core="yes")
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_strided_view_of_the_entries_is_accepted(backend):
+    """``A.real`` of a complex sparse matrix keeps a strided view of the entries, which
+    SuperLU refused ("sparse matrix arrays must be 1-D C-contiguous"); it is copied."""
+    _skip_if_missing(backend)
+    a = sp.csc_matrix(_helmholtz_like())
+    real = a.real
+    assert not real.data.flags.c_contiguous  # the case being tested
+    b = np.ones(a.shape[0])
+    x = factorize(real, backend=backend).solve(b)
+    assert np.linalg.norm(real @ x - b) / np.linalg.norm(b) < RESIDUAL
