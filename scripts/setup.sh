@@ -21,22 +21,9 @@ apt_packages=(
 )
 
 if command -v apt-get >/dev/null 2>&1; then
-    missing=()
-    for pkg in "${apt_packages[@]}"; do
-        dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" \
-            || missing+=("$pkg")
-    done
-    if ((${#missing[@]})); then
-        sudo=""
-        [ "$(id -u)" -eq 0 ] || sudo="sudo"
-        say "apt-get update"
-        $sudo apt-get update -q
-        say "apt-get install ${missing[*]}"
-        DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends \
-            "${missing[@]}"
-    else
-        say "Debian packages already installed: ${apt_packages[*]}"
-    fi
+    # shellcheck source=scripts/apt_packages.sh
+    source "$here/scripts/apt_packages.sh"
+    apt_install "${apt_packages[@]}"
 else
     say "apt-get not found: install MUMPS (sequential), OpenBLAS and the OpenGL/X11 client"
     say "libraries yourself; continuing with the Python packages"

@@ -12,20 +12,9 @@ python="${PYTHON:-python3}"
 petsc_dir=/usr/lib/petscdir/petsc3.18/x86_64-linux-gnu-complex
 say() { printf '==> %s\n' "$*"; }
 
-packages=(libpetsc-complex-dev libopenmpi-dev openmpi-bin)
-missing=()
-for pkg in "${packages[@]}"; do
-    dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" \
-        || missing+=("$pkg")
-done
-if ((${#missing[@]})); then
-    sudo=""
-    [ "$(id -u)" -eq 0 ] || sudo="sudo"
-    say "apt-get install ${missing[*]}"
-    $sudo apt-get update -q
-    DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends \
-        "${missing[@]}"
-fi
+# shellcheck source=scripts/apt_packages.sh
+source "$(dirname "${BASH_SOURCE[0]}")/apt_packages.sh"
+apt_install libpetsc-complex-dev libopenmpi-dev openmpi-bin
 
 if "$python" -c "import petsc4py" 2>/dev/null; then
     say "petsc4py already installed"
