@@ -155,3 +155,33 @@ def test_submatrix_equals_scipy_indexing(order):
     np.testing.assert_array_equal(sub.toarray(), a[rows][:, cols].toarray())
     op = AffineOperator([(Coefficient("1", lambda w: 1.0), a)]).submatrix(rows, cols)
     np.testing.assert_array_equal(op(1.0).toarray(), a[rows][:, cols].toarray())
+
+
+def test_operators_that_share_terms_evaluate_as_when_built_alone():
+    """Two operators restricted with one ``shared`` dict (common terms, one union and one
+    array of positions per common term) give the same ``A(omega)``, to the bit, as each
+    restricted alone; and they do share those arrays."""
+    import scipy.sparse as sp
+
+    from vibroacoustic.system.affine import MINUS_OMEGA_SQUARED, ONE, AffineOperator, Coefficient
+
+    rng = np.random.default_rng(3)
+    n = 60
+    common = [sp.random(n, n, density=0.1, random_state=k, format="csr") for k in range(3)]
+    # each operator's own term on a common term's pattern (as the rings' blocks lie in the
+    # structure's), so that the two unions are equal
+    own = [sp.csr_matrix((rng.random(common[0].nnz), common[0].indices, common[0].indptr),
+                         shape=(n, n)) for _ in range(2)]
+    coefficients = [ONE, MINUS_OMEGA_SQUARED, Coefficient("omega^3", lambda w: w ** 3)]
+    ring = Coefficient("ring", lambda w: 2.0 + 0.1j)
+    full = [AffineOperator(list(zip(coefficients, common)) + [(ring, m)]) for m in own]
+    keep = np.sort(rng.choice(n, size=45, replace=False))
+    shared: dict = {}
+    together = [op.submatrix(keep, keep, shared) for op in full]
+    alone = [op.submatrix(keep, keep) for op in full]
+    for a, b in zip(together, alone):
+        for omega in (1.0, 7.5):
+            assert (a(omega) != b(omega)).nnz == 0
+    assert together[0]._pattern is together[1]._pattern
+    assert together[0]._positions[1] is not None
+    assert all(together[0]._positions[q] is together[1]._positions[q] for q in range(3))

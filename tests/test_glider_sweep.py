@@ -200,6 +200,16 @@ def test_configurations_share_the_fluid_terms(water):
         for op in ops[1:]:
             other = op.matrices[op.coefficients.index(coef)]
             assert np.shares_memory(first.data, other.data), coef.name
+    # The isolated configurations also share the union of their patterns and the fluid
+    # terms' positions in it (these took two thirds of the terms' memory when each
+    # configuration had its own). The unisolated glider's union has 39 entries fewer (its
+    # rings are aluminium, glued otherwise): it keeps its own.
+    single, two = ops[1], ops[2]
+    assert two._pattern is single._pattern and ops[0]._pattern is not single._pattern
+    for coef in fluid:
+        i, j = single.coefficients.index(coef), two.coefficients.index(coef)
+        assert single._positions[i] is not None, coef.name
+        assert two._positions[j] is single._positions[i], coef.name
 
 
 def test_water_adds_mass_at_low_frequency(vacuum, water):

@@ -10,6 +10,7 @@ pattern, with no finite-element assembly. Reduced-order sweeps project the same 
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Sequence
 
 import numpy as np
@@ -46,9 +47,17 @@ def _same_pattern(a: sp.csr_matrix, b: sp.csr_matrix) -> bool:
             and np.array_equal(a.indices, b.indices))
 
 
-def _union(matrices: Sequence[sp.csr_matrix]) -> tuple[sp.csr_matrix, list[np.ndarray | None]]:
+def _union(matrices: Sequence[sp.csr_matrix], shared: dict | None = None
+           ) -> tuple[sp.csr_matrix, list[np.ndarray | None]]:
     """The union of the sparsity patterns, and where each matrix's entries sit in it
-    (``None``: the matrix has the union's pattern)."""
+    (``None``: the matrix has the union's pattern).
+
+    With ``shared`` (a dict the caller keeps across operators, see
+    :meth:`AffineOperator.submatrix`), operators whose unions are equal keep one union and
+    one array of positions per matrix they have in common: measured on the coarse glider's
+    finest air band, the three configurations' positions took 1.15 GiB, as much as two
+    thirds of the terms themselves.
+    """
     first = matrices[0]
     if all(_same_pattern(first, m) for m in matrices[1:]):
         pattern = sp.csr_matrix((np.ones(first.nnz, dtype=np.int8), first.indices,
@@ -57,15 +66,33 @@ def _union(matrices: Sequence[sp.csr_matrix]) -> tuple[sp.csr_matrix, list[np.nd
     coo = [m.tocoo() for m in matrices]
     rows = np.concatenate([c.row for c in coo])
     cols = np.concatenate([c.col for c in coo])
+    del coo
     pattern = sp.coo_matrix((np.ones(rows.size, dtype=np.int8), (rows, cols)),
                             shape=first.shape).tocsr()
+    del rows, cols
     pattern.sum_duplicates()
-    keys = _pattern_keys(pattern)
+    union_key: tuple = ("union", *pattern.shape, pattern.nnz,
+                        hashlib.blake2b(pattern.indptr).hexdigest(),
+                        hashlib.blake2b(pattern.indices).hexdigest())
+    if shared is not None:
+        pattern = shared.setdefault(union_key, pattern)
+    keys = None
     index = np.int32 if pattern.nnz < np.iinfo(np.int32).max else np.int64
     positions: list[np.ndarray | None] = []
     for m in matrices:
-        positions.append(None if _same_pattern(pattern, m)
-                         else np.searchsorted(keys, _pattern_keys(m)).astype(index))
+        if _same_pattern(pattern, m):
+            positions.append(None)
+            continue
+        key = ("positions", union_key, m.indices.ctypes.data, m.indptr.ctypes.data, m.nnz)
+        entry = None if shared is None else shared.get(key)
+        if entry is None:
+            if keys is None:
+                keys = _pattern_keys(pattern)
+            # the entry keeps the matrix alive with it: no address is reused
+            entry = (m, np.searchsorted(keys, _pattern_keys(m)).astype(index))
+            if shared is not None:
+                shared[key] = entry
+        positions.append(entry[1])
     return pattern, positions
 
 
@@ -103,9 +130,14 @@ class AffineOperator:
     ----------
     terms : sequence of (Coefficient, sparse matrix)
         All matrices of the same shape.
+    shared : dict, optional
+        Kept by the caller across operators built from common matrices (as
+        :meth:`submatrix` does): equal unions and the positions of common matrices in them
+        are stored once.
     """
 
-    def __init__(self, terms: Sequence[tuple[Coefficient, sp.spmatrix]]) -> None:
+    def __init__(self, terms: Sequence[tuple[Coefficient, sp.spmatrix]],
+                 shared: dict | None = None) -> None:
         if not terms:
             raise ValueError("terms=[] is not allowed: an affine operator needs at least one term")
         shapes = {m.shape for _, m in terms}
@@ -114,7 +146,7 @@ class AffineOperator:
         self.coefficients = tuple(c for c, _ in terms)
         self.matrices = tuple(_canonical(m) for _, m in terms)
         self.shape = self.matrices[0].shape
-        self._pattern, self._positions = _union(self.matrices)
+        self._pattern, self._positions = _union(self.matrices, shared)
 
     @property
     def labels(self) -> tuple[str, ...]:
@@ -144,15 +176,15 @@ class AffineOperator:
                              shape=self.shape)
 
     def submatrix(self, rows: np.ndarray, cols: np.ndarray,
-                  shared: dict[tuple[int, ...], tuple[sp.csr_matrix, sp.csr_matrix]]
-                  | None = None) -> AffineOperator:
+                  shared: dict | None = None) -> AffineOperator:
         """The operator restricted to ``rows`` x ``cols`` (e.g. free DOFs), term by term.
 
         ``shared``, a dict kept by the caller across calls (and dropped after them), makes
         operators built from the same assembled matrices share their restrictions: a
         term whose stored arrays were restricted to the same rows and columns before is
         reused, not copied (e.g. the fluid's terms, the same in every isolation
-        configuration of the glider).
+        configuration of the glider); so are the union of the patterns and the terms'
+        positions in it, where they are equal.
         """
         rows, cols = np.asarray(rows), np.asarray(cols)
 
@@ -166,7 +198,7 @@ class AffineOperator:
             return shared[key][1]
 
         return AffineOperator([(c, restricted(m)) for c, m in zip(self.coefficients,
-                                                                  self.matrices)])
+                                                                  self.matrices)], shared)
 
     def scaled(self, rows: np.ndarray, cols: np.ndarray) -> AffineOperator:
         """``diag(rows) A(omega) diag(cols)``, term by term."""
