@@ -22,12 +22,12 @@ sequential python-mumps back-end does not:
 * ``out_of_core=True``: the factors on disk (``ICNTL(22) = 1``), in
   ``$MUMPS_OOC_TMPDIR`` or ``/tmp``.
 
-The ordering is MUMPS's choice on the gathered matrix (sequential analysis,
-``ICNTL(28) = 1``), so one process and several factor the same permuted matrix and their
-solutions agree to round-off; the pivot threshold is the sequential back-end's 1 %
-(``CNTL(1) = 0.01``). Any other MUMPS control can be set through PETSc's options
-database, e.g. ``PETSC_OPTIONS="-mat_mumps_icntl_14 50"``; the options of
-:func:`factorize` are applied after it.
+The analysis runs on the gathered matrix (``ICNTL(28) = 1``) and the ordering is MUMPS's
+choice, which may differ with the number of processes (a 14^3 Laplacian: 348,998 factor
+entries on one, 346,410 on two): one process and several agree to round-off, not to the
+bit. The pivot threshold is the sequential back-end's 1 % (``CNTL(1) = 0.01``). Other
+MUMPS controls can be given through PETSc's options database, e.g.
+``PETSC_OPTIONS="-mat_mumps_icntl_14 50"``.
 """
 
 from __future__ import annotations
@@ -144,10 +144,10 @@ class PetscFactorization(Factorization):
         pc = self._ksp.getPC()
         pc.setType("lu")
         pc.setFactorSolverType("mumps")
-        self._ksp.setFromOptions()  # the user's PETSC_OPTIONS, then ours
+        self._ksp.setFromOptions()  # the user's PETSC_OPTIONS
         pc.setFactorSetUpSolverType()
         factor = pc.getFactorMatrix()
-        factor.setMumpsIcntl(28, 1)  # sequential analysis: the same ordering on any -n
+        factor.setMumpsIcntl(28, 1)  # sequential analysis, on the gathered matrix
         factor.setMumpsCntl(1, float(options["pivot_tol"]))
         if options["blr_tolerance"] is not None:
             factor.setMumpsIcntl(35, 2)
