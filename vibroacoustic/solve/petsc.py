@@ -27,7 +27,9 @@ choice, which may differ with the number of processes (a 14^3 Laplacian: 348,998
 entries on one, 346,410 on two): one process and several agree to round-off, not to the
 bit. The pivot threshold is the sequential back-end's 1 % (``CNTL(1) = 0.01``). Other
 MUMPS controls can be given through PETSc's options database, e.g.
-``PETSC_OPTIONS="-mat_mumps_icntl_14 50"``.
+``PETSC_OPTIONS="-mat_mumps_icntl_14 50"``; where it sets a control these options also
+set, the database wins (``-mat_mumps_icntl_10 -2`` gave ``ICNTL(10) = -2`` with
+``refinement_steps=3``).
 """
 
 from __future__ import annotations
