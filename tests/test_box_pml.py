@@ -135,6 +135,21 @@ def _errors_db(model, frequency_hz, modes=(0, 1, 2)):
     return out
 
 
+def test_released_terms_are_assembled_again_as_they_were(box_mesh):
+    """After :meth:`AcousticModel.release_terms` the terms are gone from the model and
+    come back, on first use, equal to the first assembly (to the bit: the same forms on the
+    same mesh) with the same coefficients."""
+    model = _model(box_mesh)
+    first = [(c, m.copy()) for c, m in model.terms]
+    model.release_terms()
+    assert model._terms is None
+    again = model.terms
+    assert model._terms is again
+    assert [c for c, _ in again] == [c for c, _ in first]
+    for (_, a), (_, b) in zip(first, again):
+        assert (a != b).nnz == 0
+
+
 def test_sphere_in_a_box_radiates_the_closed_form_powers(box_mesh, box_model):
     """Monopole, dipole and quadrupole within 0.05 dB at 1 kHz in air; the flipped sign
     (an amplifying layer) is off by more than 1 dB (measured: a negative power)."""

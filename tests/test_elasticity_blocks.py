@@ -142,6 +142,32 @@ def test_affine_operator_sums_terms_with_different_patterns():
         np.testing.assert_allclose(op(omega).toarray(), expected, rtol=0, atol=1e-13)
 
 
+def test_scaled_operator_is_the_scaled_sum_on_the_same_patterns():
+    """``scaled(r, c)(omega)`` equals ``diag(r) A(omega) diag(c)`` (to rounding: each entry
+    is two products more) for terms of different patterns, one of them complex; the scaled
+    terms share their index arrays, the union and the positions with the operator (only
+    their entries are new: the reduced sweep scales the largest operators of the glider)."""
+    k, m = _random((40, 40), 0.1, 1), _random((40, 40), 0.05, 2)
+    c = _random((40, 40), 0.02, 3) * (1 + 2j)
+    f = [Coefficient("1", lambda w: 1.0), Coefficient("-w2", lambda w: -w * w),
+         Coefficient("iw", lambda w: 1j * w)]
+    op = AffineOperator([(f[0], k), (f[1], m), (f[2], c)])
+    rng = np.random.default_rng(6)
+    r, s = rng.uniform(0.1, 10.0, 40), rng.uniform(0.1, 10.0, 40)
+    scaled = op.scaled(r, s)
+    omega = 3.7
+    expected = (sp.diags(r) @ op(omega) @ sp.diags(s)).toarray()
+    np.testing.assert_allclose(scaled(omega).toarray(), expected, rtol=1e-14, atol=1e-14)
+    assert scaled._pattern is op._pattern and scaled._positions is op._positions
+    for a, b in zip(scaled.matrices, op.matrices):
+        assert np.shares_memory(a.indices, b.indices) and np.shares_memory(a.indptr, b.indptr)
+        assert not np.shares_memory(a.data, b.data) and a.dtype == b.dtype
+    with pytest.raises(ValueError, match=r"rows of shape \(39,\) is not allowed"):
+        op.scaled(r[:-1], s)
+    with pytest.raises(ValueError, match="cols of shape"):
+        op.scaled(r, np.full(40, np.nan))
+
+
 @pytest.mark.parametrize("order", ["increasing", "shuffled"])
 def test_submatrix_equals_scipy_indexing(order):
     a = _random((50, 60), 0.1, 4)

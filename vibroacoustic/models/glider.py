@@ -304,6 +304,11 @@ class GliderSweep:
             for name in self.configurations
         }
         del shared, fluid_blocks  # the originals: only the restrictions are kept
+        if self.acoustic is not None:
+            # Its unrestricted terms were a quarter of the live memory after the set-up of
+            # the coarse finest air band; they are assembled again only where asked for
+            # (a design study's operators, the iterative solvers' preconditioners).
+            self.acoustic.release_terms()
         columns = [drive_load(self.structure, names.DRIVE, d) for d in self.drives]
         if self.coupled is not None:
             columns = [self.coupled.structural_load(c) for c in columns]

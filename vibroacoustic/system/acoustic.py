@@ -227,9 +227,37 @@ class AcousticModel:
         #: The interpolation of the PML's radial factor (``None`` without a PML).
         self.pml_stretch: StretchInterpolant | None = None
 
+        self._assembly_options = (abc_radius, pml_outer, pml_termination_order)
+        self._terms: list[tuple[Coefficient, sp.spmatrix]] | None = None
         start = time.perf_counter()
-        c2 = fluid.sound_speed ** 2
-        fb = Basis(mesh, self.element, intorder=intorder, elements=self.fluid_elements)
+        self._terms = self._assemble_terms()
+        self.assembly_time_s = time.perf_counter() - start
+        logger.info("acoustics: %d DOF, %d affine terms, assembled in %.2f s",
+                    self.dofs.size, len(self._terms), self.assembly_time_s)
+
+    @property
+    def terms(self) -> list[tuple[Coefficient, sp.spmatrix]]:
+        """The affine terms ``(f_j, A_j)`` over the pressure numbering; assembled again
+        (and kept) on first use after :meth:`release_terms`."""
+        if self._terms is None:
+            start = time.perf_counter()
+            self._terms = self._assemble_terms()
+            logger.info("acoustics: %d released affine terms assembled again in %.2f s",
+                        len(self._terms), time.perf_counter() - start)
+        return self._terms
+
+    def release_terms(self) -> None:
+        """Drop the assembled terms: a caller that keeps its own copy of them (restricted,
+        embedded in a coupled operator) need not hold both. :attr:`terms` assembles them
+        again where they are asked for later."""
+        self._terms = None
+
+    def _assemble_terms(self) -> list[tuple[Coefficient, sp.spmatrix]]:
+        """The Helmholtz, PML and boundary terms of the model's options."""
+        abc_radius, pml_outer, pml_termination_order = self._assembly_options
+        pml, mesh, element, intorder = self.pml, self.mesh, self.element, self.intorder
+        c2 = self.fluid.sound_speed ** 2
+        fb = Basis(mesh, element, intorder=intorder, elements=self.fluid_elements)
         stiffness = helmholtz_stiffness_form.assemble(fb)
         mass = helmholtz_mass_form.assemble(fb) / c2
         terms: list[tuple[Coefficient, sp.spmatrix]] = []
@@ -244,16 +272,13 @@ class AcousticModel:
             mass = mass + pml_m
             terms += pml_terms
         terms = [(ONE, stiffness), (MINUS_OMEGA_SQUARED, mass)] + terms
-        if absorbing_boundary is not None:
-            terms += self._assemble_abc(absorbing_boundary, abc_order, abc_radius)
+        if self.absorbing_boundary is not None:
+            terms += self._assemble_abc(self.absorbing_boundary, self.abc_order, abc_radius)
         if pml_outer is not None and isinstance(pml, BoxPMLProfile):
             terms += self._assemble_box_termination(pml_outer)
         elif pml_outer is not None:
             terms += self._assemble_pml_termination(pml_outer, pml_termination_order)
-        self.terms = terms
-        self.assembly_time_s = time.perf_counter() - start
-        logger.info("acoustics: %d DOF, %d affine terms, assembled in %.2f s",
-                    self.dofs.size, len(terms), self.assembly_time_s)
+        return terms
 
     # --- assembly -----------------------------------------------------------------
 

@@ -201,10 +201,31 @@ class AffineOperator:
                                                                   self.matrices)], shared)
 
     def scaled(self, rows: np.ndarray, cols: np.ndarray) -> AffineOperator:
-        """``diag(rows) A(omega) diag(cols)``, term by term."""
-        left, right = sp.diags(np.asarray(rows)), sp.diags(np.asarray(cols))
-        return AffineOperator([(c, left @ m @ right) for c, m in zip(self.coefficients,
-                                                                     self.matrices)])
+        """``diag(rows) A(omega) diag(cols)``, term by term.
+
+        The scaled terms have the patterns of these: only their entries are new; the index
+        arrays, the union pattern and the positions in it are shared with this operator
+        (on the reference glider's finest air band a full copy took 5 GB).
+        """
+        n_rows, n_cols = self.shape
+        left = np.asarray(rows).reshape(-1)
+        right = np.asarray(cols).reshape(-1)
+        for name, value, size in (("rows", left, n_rows), ("cols", right, n_cols)):
+            if value.size != size or not np.all(np.isfinite(value)):
+                raise ValueError(f"{name} of shape {value.shape} is not allowed: the operator "
+                                 f"of shape {self.shape} needs {size} finite scales")
+        matrices = []
+        for m in self.matrices:
+            row_of = np.repeat(np.arange(n_rows), np.diff(m.indptr))
+            data = m.data * left[row_of] * right[m.indices]
+            del row_of
+            scaled = sp.csr_matrix((data, m.indices, m.indptr), shape=self.shape, copy=False)
+            scaled.has_canonical_format = True
+            matrices.append(scaled)
+        out = object.__new__(AffineOperator)
+        out.coefficients, out.matrices, out.shape = self.coefficients, tuple(matrices), self.shape
+        out._pattern, out._positions = self._pattern, self._positions
+        return out
 
     def with_term_scales(self, scales: Sequence[complex] | np.ndarray) -> AffineOperator:
         """``sum_j s_j f_j(omega) A_j``: each term's matrix times its scale (a term of scale
