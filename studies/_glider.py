@@ -71,6 +71,7 @@ __all__ = [
     "glider_study",
     "medium_sizing",
     "run_media",
+    "split_bands",
     "acceleration_panels",
     "power_panels",
     "insertion_loss_panels",
@@ -382,6 +383,16 @@ def _run_split(medium: str, mesh: str, freq: np.ndarray, fields_dir: str | Path 
     sphere of :func:`medium_sizing` below, the box with its fluid sized for the medium
     above, and the finer box with a thinner layer where that one stops resolving (built
     only if the grid reaches there)."""
+    return sweep_in_bands(split_bands(medium, mesh, model), freq,
+                          snapshots_hz=None if fields_dir is None else snapshots_hz,
+                          snapshot_dir=fields_dir, **options)
+
+
+def split_bands(medium: str, mesh: str, model: GliderModel = DEFAULT_MODEL
+                ) -> list[dict[str, Any]]:
+    """The :class:`GliderSweep` options of a light fluid's three bands, lowest first: the
+    sphere of :func:`medium_sizing`, the box with its fluid sized for the medium, and the
+    finer box with a thinner layer."""
     material = medium_material(medium)
     common = dict(configuration_names=CONFIGURATIONS, medium=medium, **model.sweep_options())
     low = {**common, "sizing": medium_sizing(medium, mesh)}
@@ -390,9 +401,7 @@ def _run_split(medium: str, mesh: str, freq: np.ndarray, fields_dir: str | Path 
     top = {**common, "sizing": box_sizing(mesh, material, TOP_FLUID_SIZE),
            "fluid_domain": box_domain(material, pml_thickness=TOP_PML_THICKNESS),
            "power_method": "wet_surface"}
-    return sweep_in_bands([low, high, top], freq,
-                          snapshots_hz=None if fields_dir is None else snapshots_hz,
-                          snapshot_dir=fields_dir, **options)
+    return [low, high, top]
 
 
 def _padded(result: GliderSweepResult, freq: np.ndarray, keep: np.ndarray
