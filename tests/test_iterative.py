@@ -5,6 +5,8 @@ Meshes: tensor-product tetrahedral boxes (tests/meshes.py), P2. Sizes (2-4 k unk
 keep each test to about a second on a loaded 2-core machine.
 """
 
+import importlib.util
+
 import numpy as np
 import pytest
 import scipy.linalg as sla
@@ -20,6 +22,7 @@ from vibroacoustic.physics.acoustics import (
 )
 from vibroacoustic.solve import factorize
 from vibroacoustic.solve.iterative import (
+    DIRECT_MEMORY_FRACTION,
     FILL_CONSTANT,
     AMGPreconditioner,
     BlockTriangularPreconditioner,
@@ -246,6 +249,39 @@ def test_choose_solver_by_memory(helmholtz_cube):
     ample = choose_solver(a, memory_bytes=10**12)
     assert ample.kind == "direct" and "fits" in ample.reason
     assert tiny.direct_bytes == ample.direct_bytes > 0
+
+
+needs_mumps = pytest.mark.skipif(importlib.util.find_spec("mumps") is None,
+                                 reason="python-mumps is not installed")
+
+
+@needs_mumps
+def test_choose_solver_goes_out_of_core_where_only_that_fits(helmholtz_cube):
+    """With a budget between MUMPS's out-of-core estimate and the in-core fill model (the
+    budget derived from MUMPS's own analysis of the same matrix: 12 MB out of core and
+    34 MB by the fill model here), the direct path is chosen out of core; with a budget
+    below both, the iterative one, the reason naming both of MUMPS's figures."""
+    from vibroacoustic.solve.direct import mumps_memory_estimates
+
+    a = helmholtz_cube[0]
+    estimates = mumps_memory_estimates(a)
+    assert 0 < estimates["out_of_core"] < estimates["in_core"]
+    budget = int(1.2 * estimates["out_of_core"] / DIRECT_MEMORY_FRACTION)
+    assert estimate_factorization_bytes(a.shape[0], a.nnz) > DIRECT_MEMORY_FRACTION * budget
+    middle = choose_solver(a, memory_bytes=budget)
+    assert middle.kind == "direct" and middle.out_of_core
+    assert middle.mumps_bytes == estimates and "direct out of core" in middle.reason
+    tiny = choose_solver(a, memory_bytes=budget // 4)
+    assert tiny.kind == "iterative" and not tiny.out_of_core
+    assert "out of core does not fit either" in tiny.reason
+    never = choose_solver(a, memory_bytes=budget, out_of_core=False)
+    assert never.kind == "iterative" and never.mumps_bytes is None
+    forced = choose_solver(a, memory_bytes=10**12, out_of_core=True)
+    assert forced.kind == "direct" and forced.out_of_core and "(asked for)" in forced.reason
+    with pytest.raises(ValueError, match="out_of_core='yes' is not allowed"):
+        choose_solver(a, out_of_core="yes")
+    with pytest.raises(ValueError, match="out_of_core=1 is not allowed"):
+        choose_solver(a, out_of_core=1)
 
 
 def test_fill_model_reproduces_calibration():

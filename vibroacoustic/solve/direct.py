@@ -49,6 +49,7 @@ __all__ = [
     "available_backends",
     "default_backend",
     "factorize",
+    "mumps_memory_estimates",
     "scotch_random_reset",
 ]
 
@@ -266,6 +267,31 @@ class MumpsFactorization(Factorization):
 _CLASSES: dict[str, type[Factorization]] = {"mumps": MumpsFactorization,
                                             "superlu": SuperLUFactorization}
 _DEFAULT_OPTIONS = {"mumps": MUMPS_OPTIONS, "superlu": SUPERLU_OPTIONS}
+
+
+def mumps_memory_estimates(matrix: MatrixLike, ordering: str = MUMPS_OPTIONS["ordering"]
+                           ) -> dict[str, int]:
+    """MUMPS's own estimates of the peak memory of factorising ``matrix``, bytes:
+    ``{"in_core": ..., "out_of_core": ...}`` (``INFOG(17)`` and ``INFOG(27)``, from the
+    symbolic analysis alone: nothing is factorised). The analysis of the reference
+    glider's largest air system (515 k unknowns) gives 14.1 GB in core and 2.1 GB out
+    of core; out of core the factors themselves (about the in-core figure) go to disk.
+
+    Raises
+    ------
+    ImportError
+        If python-mumps is not installed.
+    """
+    mumps = _import_mumps()
+    a = _as_square_matrix(matrix)
+    reset = scotch_random_reset()
+    if reset is not None:
+        reset()
+    ctx = mumps.Context()
+    ctx.analyze(a.tocoo(), ordering=ordering)
+    stats = ctx.analysis_stats
+    return {"in_core": int(stats.est_mem_incore) * _MB,
+            "out_of_core": int(stats.est_mem_ooc) * _MB}
 
 
 def factorize(matrix: MatrixLike, backend: str = "auto", **options: Any) -> Factorization:

@@ -4,8 +4,10 @@ r"""Direct or iterative: the memory model of a sparse LU and the choice it drive
 :func:`estimate_factorization_bytes`, calibrated on MUMPS's measured peaks
 (``shared/SOLVERS.md``), and picks the direct solver when it fits in a share
 (:data:`DIRECT_MEMORY_FRACTION`) of the memory budget, by default the memory available
-now (:func:`vibroacoustic.solve.memory.available_memory_bytes`); else the iterative path,
-whose memory :func:`estimate_iterative_bytes` estimates.
+now (:func:`vibroacoustic.solve.memory.available_memory_bytes`); where it does not, MUMPS's
+own analysis decides whether the factorisation fits out of core (its factors on disk,
+:func:`vibroacoustic.solve.direct.mumps_memory_estimates`); else the iterative path, whose
+memory :func:`estimate_iterative_bytes` estimates.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ... import _validate as check
-from ..memory import available_memory_bytes
+from ..memory import available_memory_bytes, out_of_core_folder, out_of_core_free_bytes
 
 if TYPE_CHECKING:
     from ..._types import MatrixLike
@@ -114,6 +116,11 @@ class SolverChoice:
     memory_bytes : int
         The memory budget the choice was made against.
     reason : str
+    out_of_core : bool
+        ``kind == "direct"`` with the factors on disk (give ``out_of_core=True`` to
+        :func:`~vibroacoustic.solve.direct.factorize`'s MUMPS back-end).
+    mumps_bytes : dict or None
+        MUMPS's estimates in and out of core, bytes, where its analysis was run.
     """
 
     kind: str
@@ -123,15 +130,25 @@ class SolverChoice:
     iterative_bytes: int
     memory_bytes: int
     reason: str
+    out_of_core: bool = False
+    mumps_bytes: dict[str, int] | None = None
 
 
 def choose_solver(matrix: MatrixLike, *, memory_bytes: int | None = None,
-                  fraction: float = DIRECT_MEMORY_FRACTION) -> SolverChoice:
-    """Pick the direct (MUMPS) or the iterative path for ``matrix`` by memory.
+                  fraction: float = DIRECT_MEMORY_FRACTION,
+                  out_of_core: bool | str = "auto") -> SolverChoice:
+    """Pick the direct (MUMPS, in or out of core) or the iterative path for ``matrix`` by
+    memory.
 
-    Direct when :func:`estimate_factorization_bytes` is at most ``fraction`` of
-    ``memory_bytes`` (default: the memory available now), else iterative. The decision
-    and its reason are logged at INFO level.
+    Direct in core when :func:`estimate_factorization_bytes` is at most ``fraction`` of
+    ``memory_bytes`` (default: the memory available now). Where it is not, and
+    ``out_of_core`` allows it, MUMPS's symbolic analysis
+    (:func:`~vibroacoustic.solve.direct.mumps_memory_estimates`, seconds to a minute on
+    the largest glider systems) gives its own estimates: direct out of core when its
+    out-of-core peak fits in ``fraction`` of the budget and its in-core figure (about the
+    factors written to disk) in the free space of
+    :func:`~vibroacoustic.solve.memory.out_of_core_folder`; else iterative. The
+    decision and its reason are logged at INFO level.
 
     Parameters
     ----------
@@ -141,6 +158,10 @@ def choose_solver(matrix: MatrixLike, *, memory_bytes: int | None = None,
         :func:`~vibroacoustic.solve.memory.available_memory_bytes`.
     fraction : float, optional
         Share of the budget a factorisation may take, in (0, 1].
+    out_of_core : {"auto", True, False}, optional
+        ``"auto"`` (default): considered where in core does not fit and python-mumps is
+        installed; ``True``: the direct path out of core whatever the estimates (the
+        user's choice, reported with them); ``False``: never.
 
     Returns
     -------
@@ -164,20 +185,48 @@ def choose_solver(matrix: MatrixLike, *, memory_bytes: int | None = None,
                              "integer > 0 (bytes)")
         budget = int(memory_bytes)
     fraction = check.in_interval("fraction", fraction, 0.0, 1.0, closed_low=False)
+    if not (isinstance(out_of_core, bool) or out_of_core == "auto"):
+        raise ValueError(f"out_of_core={out_of_core!r} is not allowed: must be 'auto', True "
+                         "or False")
     is_complex = np.dtype(matrix.dtype).kind == "c"
     direct = estimate_factorization_bytes(n, nnz, complex_entries=is_complex)
     iterative = estimate_iterative_bytes(n, nnz)
     gb = 1e9
-    if direct <= fraction * budget:
-        kind = "direct"
+    if out_of_core is not True and direct <= fraction * budget:
         reason = (f"direct: estimated factorisation memory {direct / gb:.3g} GB fits in "
                   f"{fraction:g} x {budget / gb:.3g} GB available (n={n}, nnz={nnz})")
-    else:
-        kind = "iterative"
-        reason = (f"iterative: estimated factorisation memory {direct / gb:.3g} GB exceeds "
-                  f"{fraction:g} x {budget / gb:.3g} GB available (n={n}, nnz={nnz}); the "
-                  f"iterative path needs about {iterative / gb:.3g} GB")
-        if iterative > budget:
-            reason += " (more than the budget as well)"
+        logger.info("solver choice: %s", reason)
+        return SolverChoice("direct", n, nnz, direct, iterative, budget, reason)
+    mumps = None
+    if out_of_core is True or (out_of_core == "auto" and _mumps_installed()):
+        from ..direct import mumps_memory_estimates
+
+        mumps = mumps_memory_estimates(matrix)
+        disk = out_of_core_free_bytes()
+        ooc = (f"MUMPS's analysis: {mumps['in_core'] / gb:.3g} GB in core, "
+               f"{mumps['out_of_core'] / gb:.3g} GB out of core, {disk / gb:.3g} GB free "
+               f"in {out_of_core_folder()} for the factors")
+        fits = mumps["out_of_core"] <= fraction * budget and mumps["in_core"] <= disk
+        if out_of_core is True or fits:
+            reason = (f"direct out of core{' (asked for)' if out_of_core is True else ''}: "
+                      f"{ooc}; {fraction:g} x {budget / gb:.3g} GB available (n={n}, "
+                      f"nnz={nnz})")
+            logger.info("solver choice: %s", reason)
+            return SolverChoice("direct", n, nnz, direct, iterative, budget, reason,
+                                out_of_core=True, mumps_bytes=mumps)
+    reason = (f"iterative: estimated factorisation memory {direct / gb:.3g} GB exceeds "
+              f"{fraction:g} x {budget / gb:.3g} GB available (n={n}, nnz={nnz}); the "
+              f"iterative path needs about {iterative / gb:.3g} GB")
+    if mumps is not None:
+        reason += f"; out of core does not fit either ({ooc})"
+    if iterative > budget:
+        reason += " (more than the budget as well)"
     logger.info("solver choice: %s", reason)
-    return SolverChoice(kind, n, nnz, direct, iterative, budget, reason)
+    return SolverChoice("iterative", n, nnz, direct, iterative, budget, reason,
+                        mumps_bytes=mumps)
+
+
+def _mumps_installed() -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec("mumps") is not None
