@@ -87,7 +87,7 @@ def main(argv=None) -> None:
                     "bands": args.bands, "separate_drives": args.separate_drives,
                     "nested_training": args.nested_training}
     start = time.perf_counter()
-    sweep = GliderSweep(medium=args.medium, sizing=args.mesh, drives=drives)
+    sweep = GliderSweep(medium=args.medium, sizing=args.mesh, drives=drives, keep_fluid_terms=True)
     record["setup_s"] = round(time.perf_counter() - start, 2)
     record["unknowns"] = int(sweep.active.size)
     centre = 2 * np.pi * 0.5 * (freqs[0] + freqs[-1])

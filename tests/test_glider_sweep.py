@@ -192,6 +192,9 @@ def test_configurations_share_the_fluid_terms(water):
     term (the PML's sigma-weighted ones, here all but ``1`` and ``-omega^2``, which also
     hold the structure) is one restricted matrix shared by all three, not three copies."""
     sweep = water[0]
+    # The acoustic model's own terms were released after the set-up, and the sweeps (two
+    # runs, outgoing-wave power, snapshots) did not need them again.
+    assert sweep.acoustic._terms is None
     ops = [sweep.operators[c] for c in CONFIGURATIONS]
     fluid = [c for c, _ in sweep.acoustic.terms if c.name not in ("1", "-omega^2")]
     assert fluid

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
 
 from geometry import names
 from vibroacoustic.models.glider import GliderSweep
@@ -17,7 +18,31 @@ from vibroacoustic.post.reduced import ReducedSurfaceAcceleration, ReducedWetSur
 
 @pytest.fixture(scope="module")
 def water():
-    return GliderSweep(("none",), medium="water", drives=("x",))
+    return GliderSweep(("none",), medium="water", drives=("x",), keep_fluid_terms=True)
+
+
+def test_kept_fluid_terms_are_those_the_operator_was_built_from(water):
+    """With ``keep_fluid_terms`` the acoustic model keeps its own terms; each PML term
+    (coefficient other than ``1`` and ``-omega^2``, which also hold the structure) of the
+    restricted operator is the sum of the model's terms of that coefficient (the layer's
+    volume and its outer wall share some) on the active pressure unknowns, to rounding."""
+    assert water.acoustic._terms is not None
+    n_u = water.structure.n_dofs
+    active = water.active
+    pressure = active[active >= n_u] - n_u
+    split = int(np.count_nonzero(active < n_u))
+    operator = water.operators["none"]
+    summed: dict = {}
+    for coefficient, matrix in water.acoustic.terms:
+        if coefficient.name not in ("1", "-omega^2"):
+            summed[coefficient] = summed.get(coefficient, 0) + sp.csr_matrix(matrix)
+    assert summed
+    for coefficient, matrix in summed.items():
+        restricted = operator.matrices[operator.coefficients.index(coefficient)]
+        expected = matrix[pressure][:, pressure]
+        assert restricted[:split].nnz == 0 and restricted[:, :split].nnz == 0
+        assert abs(restricted[split:, split:] - expected).max() <= 1e-12 * abs(expected).max(), \
+            coefficient.name
 
 
 def _u(sweep, field):

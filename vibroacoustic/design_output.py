@@ -301,7 +301,8 @@ def explore_designs(designs: Sequence[RingDesign], frequencies_hz: Sequence[floa
     from .models.glider import GliderSweep
 
     start = time.perf_counter()
-    sweep = GliderSweep(("none", *configurations), medium=medium, sizing=mesh, drives=drives)
+    sweep = GliderSweep(("none", *configurations), medium=medium, sizing=mesh, drives=drives,
+                        keep_fluid_terms=True)  # the design operators are built from them
     study = sweep_designs(sweep, designs, frequencies_hz, tol=tol, bands=bands,
                           separate_drives=separate_drives, checkpoint_dir=checkpoint_dir,
                           progress=progress)

@@ -196,6 +196,12 @@ class GliderSweep:
         structure radiating into the fluid without its load back (a light fluid).
     cache_dir : path-like, optional
         Mesh cache folder (default :func:`geometry.cache.default_cache_dir`).
+    keep_fluid_terms : bool, optional
+        Keep the acoustic model's own (unrestricted) terms after the configurations'
+        operators are built from them: a design study builds its operators from them
+        again (:mod:`vibroacoustic.models.designs`). Default ``False``: they are released
+        (a quarter of the live memory after the set-up of the coarse glider's finest air
+        band) and assembled again where asked for.
     """
 
     def __init__(self, configuration_names: Sequence[str] = CONFIGURATIONS,
@@ -208,7 +214,8 @@ class GliderSweep:
                  pml_absorption: float = 4.0, pml_sublayers: int | None = None,
                  backend: str = "auto", power_method: str = "outgoing",
                  coupling: str = "two_way",
-                 cache_dir: str | Path | None = None) -> None:
+                 cache_dir: str | Path | None = None,
+                 keep_fluid_terms: bool = False) -> None:
         from geometry.cache import cached_glider_mesh
         from geometry.sizing import sizing_preset
 
@@ -304,10 +311,8 @@ class GliderSweep:
             for name in self.configurations
         }
         del shared, fluid_blocks  # the originals: only the restrictions are kept
-        if self.acoustic is not None:
-            # Its unrestricted terms were a quarter of the live memory after the set-up of
-            # the coarse finest air band; they are assembled again only where asked for
-            # (a design study's operators, the iterative solvers' preconditioners).
+        if self.acoustic is not None and not keep_fluid_terms:
+            # assembled again only where asked for (the iterative solvers' preconditioners)
             self.acoustic.release_terms()
         columns = [drive_load(self.structure, names.DRIVE, d) for d in self.drives]
         if self.coupled is not None:
