@@ -10,6 +10,8 @@ Junger & Feit ch. 6-7 for the fluid loading, Graff 8.4 for the sphere's radial m
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 import scipy.sparse as sp
@@ -165,6 +167,40 @@ def test_operator_is_eq21_unsymmetric(model):
     x[: st.basis.N] = st.basis.doflocs[comp, np.arange(st.basis.N)]  # u = x
     ones = np.ones(model.acoustic.n_dofs)
     assert x @ (kas @ ones) == pytest.approx(4 * np.pi * A**3, rel=2e-3)
+
+
+@pytest.mark.parametrize("coupling", ["two_way", "one_way"])
+def test_operator_on_active_unknowns_is_the_restriction(model, coupling):
+    """``operator(active=...)`` restricts every block before embedding it: equal to the
+    whole operator's ``submatrix(active, active)`` at 100, 700 and 2000 Hz (to rounding,
+    1e-14 relative: duplicate entries may be summed in another order), for an arbitrary
+    increasing subset of the unknowns. Two materials' operators built with one
+    ``fluid_blocks`` and ``shared`` hold the same fluid terms, union and positions."""
+    coupled = CoupledModel(model.structure, model.acoustic, names.WET_SURFACE,
+                           coupling=coupling)
+    rng = np.random.default_rng(7)
+    active = np.sort(rng.choice(coupled.dofs, size=int(0.8 * coupled.dofs.size),
+                                replace=False))
+    whole = coupled.operator().submatrix(active, active)
+    blocks: dict = {}
+    shared: dict = {}
+    direct = coupled.operator(fluid_blocks=blocks, active=active, shared=shared)
+    assert direct.shape == (active.size, active.size)
+    for f in (100.0, 700.0, 2000.0):
+        a, b = whole(2 * np.pi * f), direct(2 * np.pi * f)
+        assert abs(a - b).max() <= 1e-14 * abs(a).max()
+    softer_shell = dataclasses.replace(ALUMINIUM, youngs_modulus=0.5 * ALUMINIUM.youngs_modulus)
+    softer = coupled.operator({SHELL: softer_shell}, blocks, active=active,
+                              shared=shared)
+    pml = [q for q, c in enumerate(direct.coefficients) if c.name.startswith("omega^/")]
+    assert pml
+    for q in pml:
+        r = softer.coefficients.index(direct.coefficients[q])
+        assert np.shares_memory(softer.matrices[r].data, direct.matrices[q].data)
+        assert softer._positions[r] is direct._positions[q]
+    assert softer._pattern is direct._pattern
+    with pytest.raises(ValueError, match="active of shape"):
+        coupled.operator(active=active[::-1])
 
 
 def test_any_number_of_solid_subdomains(mesh, model, problem):

@@ -219,8 +219,9 @@ def _design_operator(sweep: GliderSweep, configuration: str,
     """The configuration's operator on the sweep's active unknowns with the rings' terms
     apart."""
     materials = sweep.materials[configuration]
-    full = (sweep.structure.design_operator(designable, materials) if sweep.coupled is None
-            else sweep.coupled.design_operator(designable, materials))
+    if sweep.coupled is not None:
+        return sweep.coupled.design_operator(designable, materials, active=sweep.active)
+    full = sweep.structure.design_operator(designable, materials)
     return DesignOperator(full.operator.submatrix(sweep.active, sweep.active),
                           full.modulus_terms, full.pressure_terms)
 

@@ -299,15 +299,17 @@ class GliderSweep:
         if self.fluid_domain is not None:
             self._build_fluid(pml_absorption, pml_sublayers)
         self.active = self.coupled.dofs if self.coupled is not None else self.structure.dofs
-        model = self.coupled if self.coupled is not None else self.structure
         # The configurations differ only in the rings' materials: their operators share
         # every other term's matrix (the fluid's, restricted to the active unknowns once).
         shared: dict = {}
         fluid_blocks: dict = {}
+        # The coupled blocks are restricted before they are embedded (no copy of the
+        # fluid's terms over the whole system).
         self.operators: dict[str, AffineOperator] = {
-            name: (model.operator(self.materials[name]) if self.coupled is None else
-                   self.coupled.operator(self.materials[name], fluid_blocks)
-                   ).submatrix(self.active, self.active, shared)
+            name: (self.structure.operator(self.materials[name]).submatrix(
+                       self.active, self.active, shared) if self.coupled is None else
+                   self.coupled.operator(self.materials[name], fluid_blocks,
+                                         active=self.active, shared=shared))
             for name in self.configurations
         }
         del shared, fluid_blocks  # the originals: only the restrictions are kept

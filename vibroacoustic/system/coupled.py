@@ -39,7 +39,7 @@ from ..mesh.oriented import oriented_facets
 from ..physics.coupling import wet_surface_coupling_form
 from ..materials import SolidMaterial
 from .acoustic import AcousticModel, robust_mapping
-from .affine import MINUS_OMEGA_SQUARED, ONE, AffineLoad, AffineOperator, Coefficient
+from .affine import MINUS_OMEGA_SQUARED, ONE, AffineLoad, AffineOperator, Coefficient, _select
 from .design import DesignOperator
 from .structure import StructuralModel
 
@@ -141,43 +141,75 @@ class CoupledModel:
                 "Mas": -self.acoustic.fluid.density * self.coupling.T.tocsr()}
 
     def operator(self, materials: Mapping[str, SolidMaterial] | None = None,
-                 fluid_blocks: dict[Coefficient, sp.csr_matrix] | None = None
+                 fluid_blocks: dict[Coefficient, sp.csr_matrix] | None = None, *,
+                 active: np.ndarray | None = None, shared: dict | None = None
                  ) -> AffineOperator:
         """``A(omega)`` over ``[u; p]``, unsymmetric as in Eq. (21); ``materials`` as in
         :meth:`blocks`. Every term of :meth:`StructuralModel.operator` is embedded (the
         ``g(omega)`` and ``1/g(omega)`` terms of viscoelastic solids included); ``K_as``
-        joins the ``1`` term and ``M_as`` the ``-omega^2`` term. ``fluid_blocks``, a dict
-        the caller keeps across calls, holds the fluid's terms embedded in ``[u; p]`` (one
-        matrix per coefficient) once, so that the operators of several ``materials``
-        share them (with :meth:`AffineOperator.submatrix`'s ``shared``)."""
-        return self._embedded(self.structure.operator(materials), fluid_blocks)[0]
+        joins the ``1`` term and ``M_as`` the ``-omega^2`` term.
+
+        ``active`` (increasing joint indices, e.g. :attr:`dofs`) gives the operator on
+        those unknowns only, every block restricted before it is embedded: equal to
+        ``operator(...).submatrix(active, active)`` to rounding, without the whole
+        system's copy of the fluid's terms (on the reference glider's finest air band the
+        set-up's peak). ``fluid_blocks``, a dict the caller keeps across calls of one
+        ``active``, holds the fluid's terms embedded (one matrix per coefficient) once,
+        so that the operators of several ``materials`` share them; ``shared`` (as for
+        :class:`AffineOperator`) then makes them share their union and positions too."""
+        return self._embedded(self.structure.operator(materials), fluid_blocks,
+                              active=active, shared=shared)[0]
 
     def design_operator(self, designable: Sequence[str],
                         materials: Mapping[str, SolidMaterial] | None = None,
-                        fluid_blocks: dict[Coefficient, sp.csr_matrix] | None = None
-                        ) -> DesignOperator:
+                        fluid_blocks: dict[Coefficient, sp.csr_matrix] | None = None, *,
+                        active: np.ndarray | None = None) -> DesignOperator:
         """:meth:`operator` with the stiffness of each part in ``designable`` as terms of
         its own (:meth:`StructuralModel.design_operator
         <vibroacoustic.system.structure.StructuralModel.design_operator>`), not merged
         with the other terms of the same coefficient; equal to :meth:`operator` of the
-        same ``materials`` to rounding."""
+        same ``materials`` (and ``active``) to rounding."""
         design = self.structure.design_operator(designable, materials)
         own = set(design.modulus_terms.values()) | set(design.pressure_terms.values())
-        operator, where = self._embedded(design.operator, fluid_blocks, own)
+        operator, where = self._embedded(design.operator, fluid_blocks, own, active=active)
         return DesignOperator(operator,
                               {k: where[i] for k, i in design.modulus_terms.items()},
                               {k: where[i] for k, i in design.pressure_terms.items()})
 
+    def _active_parts(self, active: np.ndarray | None
+                      ) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """The structural and pressure indices of joint ``active`` (``None``: all)."""
+        if active is None:
+            return None, None
+        act = np.asarray(active)
+        if act.ndim != 1 or act.size == 0 or act.dtype.kind not in "iu" \
+                or act[0] < 0 or act[-1] >= self.n_dofs or np.any(np.diff(act) <= 0):
+            raise ValueError(f"active of shape {act.shape} is not allowed: must be increasing "
+                             f"joint indices in [0, {self.n_dofs})")
+        split = int(np.searchsorted(act, self.n_u))
+        return act[:split], act[split:] - self.n_u
+
     def _embedded(self, structural: AffineOperator,
                   fluid_blocks: dict[Coefficient, sp.csr_matrix] | None,
-                  own: set[int] | frozenset[int] = frozenset()
+                  own: set[int] | frozenset[int] = frozenset(), *,
+                  active: np.ndarray | None = None, shared: dict | None = None
                   ) -> tuple[AffineOperator, dict[int, int]]:
         """The structural operator embedded in ``[u; p]`` with the coupling and the
-        fluid's terms; the structural terms of index in ``own`` stay terms of their own.
-        Returns the operator and where each of those terms is in it."""
+        fluid's terms, each block restricted to ``active`` first; the structural terms of
+        index in ``own`` stay terms of their own. Returns the operator and where each of
+        those terms is in it."""
+        u_act, p_act = self._active_parts(active)
+
+        def cut(matrix: sp.spmatrix, rows: np.ndarray | None, cols: np.ndarray | None
+                ) -> sp.csr_matrix:
+            if rows is None or cols is None:
+                return sp.csr_matrix(matrix)
+            return _select(sp.csr_matrix(matrix), rows, cols)
+
         kas = sp.csr_matrix(self.coupling.shape) if self.one_way else self.coupling
         mas = -self.acoustic.fluid.density * self.coupling.T.tocsr()
-        n_u, n_p = self.n_u, self.acoustic.n_dofs
+        kas, mas = cut(kas, u_act, p_act), cut(mas, p_act, u_act)
+        n_u, n_p = kas.shape
         zu, zp = sp.csr_matrix((n_u, n_u)), sp.csr_matrix((n_p, n_p))
         zup, zpu = sp.csr_matrix((n_u, n_p)), sp.csr_matrix((n_p, n_u))
         entries: list[tuple[Coefficient, list[sp.spmatrix]]] = []
@@ -192,7 +224,8 @@ class CoupledModel:
 
         if ONE not in structural.coefficients:
             add(ONE, sp.bmat([[zu, kas], [zpu, zp]]))
-        for i, (coef, mat) in enumerate(zip(structural.coefficients, structural.matrices)):
+        for i, (coef, full) in enumerate(zip(structural.coefficients, structural.matrices)):
+            mat = cut(full, u_act, u_act)
             if i in own:
                 where[i] = len(entries)
                 entries.append((coef, [sp.bmat([[mat, zup], [zpu, zp]]).tocsr()]))
@@ -205,15 +238,19 @@ class CoupledModel:
         blocks = {} if fluid_blocks is None else fluid_blocks
         if not blocks:  # the fluid's terms, one embedded matrix per coefficient
             fluid: dict[Coefficient, list[sp.spmatrix]] = {}
-            for coef, mat in self.acoustic.terms:
-                fluid.setdefault(coef, []).append(mat)
-            blocks.update({coef: sp.bmat([[zu, zup], [zpu, sum(mats[1:], mats[0])]]).tocsr()
-                           for coef, mats in fluid.items()})
+            for coef, term in self.acoustic.terms:
+                fluid.setdefault(coef, []).append(term)
+            for coef, mats in fluid.items():
+                block = cut(sum(mats[1:], mats[0]), p_act, p_act)
+                blocks[coef] = sp.bmat([[zu, zup], [zpu, block]]).tocsr()
+                del block
+            del fluid
         for coef, mat in blocks.items():
             add(coef, mat)
         # a term of one matrix is that matrix (a shared fluid block stays shared)
         return AffineOperator([(c, mats[0] if len(mats) == 1 else
-                                sum(mats[1:], mats[0]).tocsr()) for c, mats in entries]), where
+                                sum(mats[1:], mats[0]).tocsr()) for c, mats in entries],
+                              shared), where
 
     def split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(u, p)`` parts of a joint vector."""
