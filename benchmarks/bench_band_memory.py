@@ -5,9 +5,9 @@ Builds the band's :class:`~vibroacoustic.models.glider.GliderSweep` (the studies
 peak during the set-up, and the resident set once the reduced sweep's symmetrically scaled
 copy of one configuration's operator (``scaled_system``) exists beside it: the memory a
 band starts its first factorisation from. With ``--sweep`` it then sweeps the band's
-frequencies of the studies' grid (all three configurations, with checkpoints in
-``--checkpoint-dir``) and reports the sweep's time, its expansion points and the peak,
-the resident set being sampled every 10 s.
+frequencies of the studies' grid (all three configurations or ``--configurations``, with
+checkpoints in ``--checkpoint-dir``) and reports the sweep's time, its expansion points
+and the peak, the resident set being sampled every 10 s.
 
 Usage::
 
@@ -61,6 +61,8 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--sweep", action="store_true", help="sweep the band's frequencies")
     parser.add_argument("--from-hz", type=float, default=0.0,
                         help="with --sweep: the band's frequencies from here (default all)")
+    parser.add_argument("--configurations", nargs="+", default=None,
+                        help="with --sweep: sweep only these (default all three)")
     parser.add_argument("--checkpoint-dir", default=None)
     parser.add_argument("--json", default=None, help="write the report here")
     args = parser.parse_args(argv)
@@ -69,6 +71,7 @@ def main(argv: list[str] | None = None) -> dict:
 
     from studies._glider import FREQ_HZ, split_bands
     from vibroacoustic.models.glider import GliderSweep
+    from vibroacoustic.results import atomic_write
     from vibroacoustic.solve.reduced.sweep import scaled_system
 
     sampler = Sampler()
@@ -91,7 +94,8 @@ def main(argv: list[str] | None = None) -> dict:
         limit = sweep.resolved_frequency_hz
         freq = freq if limit is None else freq[freq <= limit]
         began = time.time()
-        result = sweep.run(freq, checkpoint_dir=args.checkpoint_dir)
+        result = sweep.run(freq, checkpoint_dir=args.checkpoint_dir,
+                           configurations=args.configurations)
         reduced = result.metadata.get("reduced", {})
         report.update({
             "frequencies": int(freq.size), "sweep_s": round(time.time() - began, 1),
@@ -104,7 +108,8 @@ def main(argv: list[str] | None = None) -> dict:
             "solver": result.metadata.get("solver")})
         print(json.dumps(report, default=str), flush=True)
     if args.json:
-        Path(args.json).write_text(json.dumps(report, indent=1, default=str))
+        with atomic_write(args.json) as handle:
+            handle.write(json.dumps(report, indent=1, default=str))
     return report
 
 

@@ -76,6 +76,11 @@ def main(argv=None) -> None:
                         help="a basis per drive (sweep_designs' separate_drives)")
     parser.add_argument("--nested-training", action="store_true",
                         help="train on nested sweeps (sweep_designs' nested_training)")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="run the (configuration, band) design sweeps on a local cluster "
+                        "of N processes (their memory is not in this process's peak)")
+    parser.add_argument("--scheduler", default=None,
+                        help="or on this Dask scheduler, or 'serial'")
     parser.add_argument("--out", type=Path, default=None)
     args = parser.parse_args(argv)
     freqs = np.linspace(10.0, 2000.0, args.freq_count)
@@ -101,7 +106,9 @@ def main(argv=None) -> None:
         study = sweep_designs(sweep, designs, freqs, progress=False, tol=args.tol,
                               n_moments=args.n_moments, training_count=args.training_count,
                               bands=args.bands, separate_drives=args.separate_drives,
-                              nested_training=args.nested_training)
+                              nested_training=args.nested_training,
+                              scheduler=args.scheduler, n_workers=args.workers)
+    record["parallel"] = study.metadata["parallel"]
     record["designs_s"] = round(time.perf_counter() - tick, 2)
     record["designs_fe"] = round(record["designs_s"] / unit, 2)
     record["reference_sweep"] = {k: study.metadata["reference_sweep"]["none"][k] for k in (

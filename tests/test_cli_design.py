@@ -48,6 +48,8 @@ def test_design_command_writes_the_table_the_dataset_and_the_heat_map(tmp_path):
     (["--drives", "q"], "drive='q' is not allowed"),
     (["--freq-count", "0"], "freq_count=0 is not allowed"),
     (["--bands", "0"], "bands=0 is not allowed"),
+    (["--workers", "0"], "workers=0 is not allowed"),
+    (["--workers", "2", "--scheduler", "serial"], "--workers is not allowed with --scheduler"),
 ])
 def test_bad_design_options_are_refused_before_anything_is_written(tmp_path, capsys, extra,
                                                                    message):

@@ -178,3 +178,43 @@ def test_bad_study_requests_are_refused(vacuum):
         sweep_designs(vacuum, DESIGNS, FREQ_HZ, configurations=["none"])
     with pytest.raises(ValueError, match="non-empty sequence of RingDesign"):
         sweep_designs(vacuum, [], FREQ_HZ)
+
+
+def _same_study(got, expected):
+    """Equal to rounding: the greedy chose the same frequencies, the outputs agree to 1e-6
+    (1e-5 dB) and the indicators to a tenth of the tolerance 1e-3. One BLAS thread against several changes the basis's last digits, and
+    the reduced systems of 12 moments per point amplify that: 3.3e-8 measured, against the
+    1e-3 (0.01 dB) that tells one design or band from another."""
+    for configuration in ("two_stage",):
+        np.testing.assert_allclose(got.accel[configuration], expected.accel[configuration],
+                                   rtol=1e-6)
+        # the indicator is a residual norm of a converged basis, computed with cancellation:
+        # 10 % apart measured (2.3e-5 against 2.5e-5); it must agree to a tenth of tol
+        np.testing.assert_allclose(got.indicator[configuration],
+                                   expected.indicator[configuration], rtol=0, atol=1e-4)
+        bands = [[e["hz"] for e in b["expansion"]]
+                 for b in got.metadata["design_sweeps"][configuration]["bands"]]
+        assert bands == [[e["hz"] for e in b["expansion"]] for b in
+                         expected.metadata["design_sweeps"][configuration]["bands"]]
+
+
+def test_band_tasks_on_a_scheduler_give_the_in_process_study(vacuum, study):
+    """``scheduler="serial"`` runs each (configuration, band) as a task of
+    :func:`~vibroacoustic.parallel.run_tasks`, each on its own copy of the design operator:
+    the same study as the default in-process run, and the report says how it ran."""
+    serial = sweep_designs(vacuum, DESIGNS, FREQ_HZ, progress=False, n_moments=12,
+                           bands=[BAND_EDGE_HZ], scheduler="serial")
+    _same_study(serial, study)
+    assert study.metadata["parallel"] is None
+    report = serial.metadata["parallel"]
+    assert report["n_tasks"] == 2 and report["n_run"] == 2   # two_stage, two bands
+
+
+@pytest.mark.slow
+def test_band_tasks_on_local_workers_give_the_in_process_study(vacuum, study):
+    """Two local Dask worker processes, each receiving pickled tasks: the same study."""
+    pytest.importorskip("distributed")
+    local = sweep_designs(vacuum, DESIGNS, FREQ_HZ, progress=False, n_moments=12,
+                          bands=[BAND_EDGE_HZ], n_workers=2)
+    _same_study(local, study)
+    assert local.metadata["parallel"]["n_workers"] == 2

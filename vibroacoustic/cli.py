@@ -184,6 +184,13 @@ def build_parser() -> argparse.ArgumentParser:
     design.add_argument("--no-plots", action="store_true", help="no heat maps")
     design.add_argument("--checkpoint", type=Path, default=None, metavar="DIR",
                         help="checkpoint folder (default DIR/checkpoints of --out)")
+    design.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                        help="run each (configuration, band) design sweep as a task on the "
+                        "Dask cluster at ADDRESS (checkpoints on a shared file system), or "
+                        "'serial': one after another with one BLAS thread")
+    design.add_argument("--workers", type=int, default=None, metavar="N",
+                        help="run those tasks on a local cluster of N processes (each "
+                        "holds its configuration's operator and factorisation)")
     return parser
 
 
@@ -195,6 +202,7 @@ def _explore_designs(args: argparse.Namespace) -> int:
 
     freq_hz = _frequency_option(args)  # every option is checked before anything is written
     frequency_bands(args.bands, freq_hz)
+    _check_parallel_options(args)
     designs = design_grid(args.hs1, args.hs2, args.loss)
     limits = ConstraintLimits(
         None if args.max_sag_mm is None else 1e-3 * args.max_sag_mm,
@@ -206,7 +214,7 @@ def _explore_designs(args: argparse.Namespace) -> int:
             configurations=args.configurations, limits=limits, out=args.out, bands=args.bands,
             separate_drives=args.separate_drives,
             checkpoint_dir=args.checkpoint or args.out / "checkpoints",
-            plots=not args.no_plots)
+            plots=not args.no_plots, scheduler=args.scheduler, n_workers=args.workers)
     print(args.out / "designs.csv")
     return 0
 

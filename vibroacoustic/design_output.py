@@ -268,8 +268,8 @@ def explore_designs(designs: Sequence[RingDesign], frequencies_hz: Sequence[floa
                     limits: ConstraintLimits | None = None, out: str | Path | None = None,
                     checkpoint_dir: str | Path | None = None, tol: float = 1e-3,
                     bands: int | Sequence[float] = 1, separate_drives: bool = False,
-                    plots: bool = True,
-                    progress: bool = True
+                    plots: bool = True, progress: bool = True, scheduler: Any = None,
+                    n_workers: int | None = None
                     ) -> tuple[DesignStudy, dict[str, IsolatorConstraints]]:
     """Run the design explorer and (with ``out``) write its folder.
 
@@ -292,6 +292,9 @@ def explore_designs(designs: Sequence[RingDesign], frequencies_hz: Sequence[floa
         of its own (:func:`sweep_designs <vibroacoustic.models.designs.sweep_designs>`).
     plots, progress :
         Heat maps; log lines.
+    scheduler, n_workers : optional
+        Where the (configuration, band) design sweeps run (:func:`sweep_designs
+        <vibroacoustic.models.designs.sweep_designs>`; default: here, one after another).
 
     Returns
     -------
@@ -305,7 +308,7 @@ def explore_designs(designs: Sequence[RingDesign], frequencies_hz: Sequence[floa
                         keep_fluid_terms=True)  # the design operators are built from them
     study = sweep_designs(sweep, designs, frequencies_hz, tol=tol, bands=bands,
                           separate_drives=separate_drives, checkpoint_dir=checkpoint_dir,
-                          progress=progress)
+                          progress=progress, scheduler=scheduler, n_workers=n_workers)
     constraints = {c: isolator_constraints(sweep, c, designs) for c in configurations}
     study.metadata["mesh_preset"] = mesh
     study.metadata["wall_time_s"] = round(time.perf_counter() - start, 3)

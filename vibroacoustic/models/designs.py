@@ -41,6 +41,7 @@ from ..checkpoint import CheckpointStore
 from ..conventions import insertion_loss_db
 from ..materials import SHORE_A_RANGE, SolidMaterial, shore_a_youngs_modulus
 from ..solve.methods import reduced_outputs
+from ..solve.problem import Executor, FrequencyProblem
 from ..solve.reduced import design_sweep, design_sweep_fingerprint
 from ..system.design import DesignOperator
 from .isolation import ISOLATION_CONFIGURATIONS, REFERENCE_CONFIGURATION
@@ -272,7 +273,8 @@ def sweep_designs(sweep: GliderSweep, designs: Sequence[RingDesign],
                   bands: int | Sequence[float] = 1, separate_drives: bool = False,
                   nested_training: bool = False,
                   checkpoint_dir: str | Path | None = None,
-                  progress: bool = True) -> DesignStudy:
+                  progress: bool = True, scheduler: Any = None,
+                  n_workers: int | None = None) -> DesignStudy:
     """Every design's response in the isolated configurations of ``sweep``.
 
     Parameters
@@ -319,6 +321,13 @@ def sweep_designs(sweep: GliderSweep, designs: Sequence[RingDesign],
         (:meth:`GliderSweep.run`): a run killed and started again continues.
     progress : bool, optional
         Log each expansion sample.
+    scheduler, n_workers : optional
+        Run the (configuration, band) design sweeps as tasks of
+        :func:`vibroacoustic.parallel.run_tasks`: ``n_workers`` local worker processes
+        (one BLAS thread each), ``"serial"``, or a running Dask cluster's address or
+        ``Client``; each task receives its configuration's operator. Default: one after
+        another in this process, with its BLAS threads, one configuration's design operator
+        at a time (the least memory).
 
     Returns
     -------
@@ -343,6 +352,8 @@ def sweep_designs(sweep: GliderSweep, designs: Sequence[RingDesign],
     given = np.atleast_1d(np.asarray(frequencies_hz, dtype=float))
     if given.size and np.all(np.isfinite(given)):
         frequency_bands(bands, given)  # refused before anything is solved
+    executor = (None if scheduler is None and n_workers is None
+                else Executor(scheduler, n_workers))  # checked here too
     reference = sweep.run(frequencies_hz, progress=progress,
                           configurations=[REFERENCE_CONFIGURATION], method="reduced", tol=tol,
                           checkpoint_dir=checkpoint_dir)
@@ -353,48 +364,78 @@ def sweep_designs(sweep: GliderSweep, designs: Sequence[RingDesign],
     indicator: dict[str, np.ndarray] = {}
     indicator_hz: dict[str, np.ndarray] = {}
     runs: dict[str, Any] = {}
-    for configuration in chosen:
+    inner = tol / 1000 if nested_tol is None else nested_tol
+
+    def band_tasks(configuration: str) -> tuple[list[_DesignBandTask], np.ndarray]:
+        """The configuration's tasks, one per band, and each design's distinct row."""
         rings = ISOLATION_CONFIGURATIONS[configuration]
         operator = _design_operator(sweep, configuration, rings)
         rubber = {ring: sweep.materials[configuration][ring] for ring in rings}
         scales = np.array([operator.term_scales(d.modulus_factors(rubber)) for d in designs])
         unique, which = np.unique(scales, axis=0, return_inverse=True)
-        which = np.asarray(which).reshape(-1)
         problem = sweep.problem(configuration)
+        # the configuration's outputs and loads on the design operator (equal to its
+        # operator to rounding): a worker receives one operator, not two
+        problem = FrequencyProblem(operator.operator, problem.load, problem.outputs,
+                                   name=problem.name)
         options: dict[str, Any] = dict(
             tol=tol, n_moments=n_moments, max_points=max_points,
             training_count=training_count, output_rows=problem.output_rows(),
             term_exponents=operator.term_exponents(rings) if sensitivities else None,
             separate_rhs=bool(separate_drives))
-        inner = tol / 1000 if nested_tol is None else nested_tol
         if nested_training and inner:
             options["training_nested_tol"] = inner
-        parts = [_band_sweep(sweep, configuration, operator, unique, freqs[index], options,
-                             inner, checkpoint_dir, progress) for index in in_band]
+        tasks = [_DesignBandTask(sweep.medium, configuration, problem, unique, freqs[index],
+                                 options, inner, checkpoint_dir, progress, len(sweep.drives),
+                                 sweep.coupled is not None)
+                 for index in in_band]
+        return tasks, np.asarray(which).reshape(-1)
+
+    if executor is None:
+        def results_of(configuration: str) -> tuple[list[dict[str, Any]], np.ndarray]:
+            tasks, which = band_tasks(configuration)
+            return [task() for task in tasks], which
+        parallel: dict[str, Any] | None = None
+    else:
+        planned = {c: band_tasks(c) for c in chosen}
+        flat = [t for c in chosen for t in planned[c][0]]
+        done, parallel = executor.run(_run_task, flat, keys=[
+            f"{t.configuration}-{t.freqs[0]:.6g}-{t.freqs[-1]:.6g}" for t in flat],
+            checkpoint=None, progress=progress)
+        by_configuration: dict[str, list[dict[str, Any]]] = {c: [] for c in chosen}
+        for task, result in zip(flat, done):
+            by_configuration[task.configuration].append(result)
+
+        def results_of(configuration: str) -> tuple[list[dict[str, Any]], np.ndarray]:
+            return by_configuration[configuration], planned[configuration][1]
+
+    for configuration in chosen:
+        parts, which = results_of(configuration)
+        unique_count = parts[0]["worst"].size
         accel[configuration] = _joined(parts, in_band, "accel")[which]
         if sweep.coupled is not None:
             power[configuration] = _joined(parts, in_band, "power")[which]
         worst = np.stack([p["worst"] for p in parts])        # (bands, n_unique)
         band_of_worst = np.argmax(worst, axis=0)
-        columns = np.arange(len(unique))
+        columns = np.arange(unique_count)
         indicator[configuration] = worst.max(axis=0)[which]
         indicator_hz[configuration] = np.stack([p["worst_hz"] for p in parts])[
             band_of_worst, columns][which]
         per_band = [p["metadata"] for p in parts]
         runs[configuration] = {
             **{key: sum(m[key] for m in per_band) for key in _SUMMED},
-            "distinct_designs": int(len(unique)), "nested_tol": inner,
+            "distinct_designs": int(unique_count), "nested_tol": inner,
             "basis_size": max(m["basis_size"] for m in per_band),
             "converged": all(m["converged"] for m in per_band),
             "max_indicator_all_frequencies": float(worst.max()),
             "bands": per_band}
         logger.info("designs %s: %d distinct designs, %d band(s), %d factorisations, largest "
                     "basis %d, worst indicator %.3g over all %d frequencies", configuration,
-                    len(unique), len(parts), runs[configuration]["factorizations"],
+                    unique_count, len(parts), runs[configuration]["factorizations"],
                     runs[configuration]["basis_size"], worst.max(), freqs.size)
     metadata = {"sweep": reference.metadata, "designs": [d.label for d in designs],
                 "design_sweeps": runs, "wall_time_s": round(time.perf_counter() - start, 3),
-                "reference_sweep": reference.metadata.get("reduced")}
+                "reference_sweep": reference.metadata.get("reduced"), "parallel": parallel}
     return DesignStudy(designs, freqs, tuple(sweep.drives), sweep.medium, accel, power,
                        reference.accel[REFERENCE_CONFIGURATION],
                        reference.power.get(REFERENCE_CONFIGURATION), indicator,
@@ -411,51 +452,70 @@ def _joined(parts: Sequence[Mapping[str, Any]], in_band: Sequence[np.ndarray], k
     return out
 
 
-def _band_sweep(sweep: GliderSweep, configuration: str, operator: DesignOperator,
-                scales: np.ndarray, freqs: np.ndarray, options: Mapping[str, Any],
-                nested_tol: float, checkpoint_dir: str | Path | None, progress: bool
-                ) -> dict[str, Any]:
-    """One configuration's designs (``scales``, distinct) over one band of frequencies:
-    the outputs ``(n_d, n_f, k)``, each design's largest indicator and where, and the
-    design sweep's metadata."""
-    problem = sweep.problem(configuration)
-    rhs = problem.constant_load
-    assert rhs is not None  # the glider's drives are constant loads
-    store = None
-    if checkpoint_dir is not None:
-        fp = design_sweep_fingerprint(operator.operator, rhs, freqs, scales, **options)
-        store = CheckpointStore(Path(checkpoint_dir)
-                                / f"design-{sweep.medium}-{configuration}-{fp[:16]}", fp,
-                                info={"what": "design_sweep", "n_designs": len(scales),
-                                      "band_hz": [float(freqs[0]), float(freqs[-1])]})
-    band = f"{freqs[0]:.6g}-{freqs[-1]:.6g} Hz"
-    report = ((lambda m: logger.info("designs %s, %s: %s", configuration, band, m))
-              if progress else None)
-    result = design_sweep(operator.operator, rhs, freqs, scales, progress=report,
-                          checkpoint=store, **options)
-    evaluate = reduced_outputs(problem, result.basis)
-    tol = float(options["tol"])
-    per_design = []
-    worst, worst_hz = np.zeros(len(scales)), np.zeros(len(scales))
-    replaced = 0
-    tick = time.perf_counter()
-    for u in range(len(scales)):
-        if nested_tol:
-            coords, ind, count = result.solve_nested(u, tol, nested_tol=nested_tol)
-            replaced += count
-        else:
-            coords, ind = result.solve(u)
-        worst[u], worst_hz[u] = float(ind.max()), freqs[int(np.argmax(ind))]
-        per_design.append(evaluate(coords, freqs))
-    k = len(sweep.drives)
-    out = {"accel": np.stack([np.asarray(o["accel"], float).reshape(freqs.size, k)
-                              for o in per_design]),
-           "worst": worst, "worst_hz": worst_hz,
-           "metadata": {**result.metadata, "band_hz": [float(freqs[0]), float(freqs[-1])],
-                        "frequencies_solved_on_the_shared_basis": replaced,
-                        "max_indicator_all_frequencies": float(worst.max()),
-                        "evaluation_time_s": round(time.perf_counter() - tick, 3)}}
-    if sweep.coupled is not None:
-        out["power"] = np.stack([np.asarray(o["power"], float).reshape(freqs.size, k)
-                                 for o in per_design])
-    return out
+@dataclass
+class _DesignBandTask:
+    """One configuration's designs (``scales``, distinct) over one band of frequencies,
+    picklable for a worker process: calling it gives the outputs ``(n_d, n_f, k)``, each
+    design's largest indicator and where, and the design sweep's metadata."""
+
+    medium: str
+    configuration: str
+    problem: FrequencyProblem       # on the design operator, with the outputs and loads
+    scales: np.ndarray
+    freqs: np.ndarray
+    options: dict[str, Any]
+    nested_tol: float
+    checkpoint_dir: str | Path | None
+    progress: bool
+    n_drives: int
+    coupled: bool
+
+    def __call__(self) -> dict[str, Any]:
+        freqs, scales, options = self.freqs, self.scales, self.options
+        operator = self.problem.operator
+        rhs = self.problem.constant_load
+        assert rhs is not None  # the glider's drives are constant loads
+        store = None
+        if self.checkpoint_dir is not None:
+            fp = design_sweep_fingerprint(operator, rhs, freqs, scales, **options)
+            folder = f"design-{self.medium}-{self.configuration}-{fp[:16]}"
+            store = CheckpointStore(Path(self.checkpoint_dir) / folder, fp,
+                                    info={"what": "design_sweep", "n_designs": len(scales),
+                                          "band_hz": [float(freqs[0]), float(freqs[-1])]})
+        band = f"{freqs[0]:.6g}-{freqs[-1]:.6g} Hz"
+        configuration = self.configuration
+        report = ((lambda m: logger.info("designs %s, %s: %s", configuration, band, m))
+                  if self.progress else None)
+        result = design_sweep(operator, rhs, freqs, scales, progress=report,
+                              checkpoint=store, **options)
+        evaluate = reduced_outputs(self.problem, result.basis)
+        tol = float(options["tol"])
+        per_design = []
+        worst, worst_hz = np.zeros(len(scales)), np.zeros(len(scales))
+        replaced = 0
+        tick = time.perf_counter()
+        for u in range(len(scales)):
+            if self.nested_tol:
+                coords, ind, count = result.solve_nested(u, tol, nested_tol=self.nested_tol)
+                replaced += count
+            else:
+                coords, ind = result.solve(u)
+            worst[u], worst_hz[u] = float(ind.max()), freqs[int(np.argmax(ind))]
+            per_design.append(evaluate(coords, freqs))
+        k = self.n_drives
+        out = {"accel": np.stack([np.asarray(o["accel"], float).reshape(freqs.size, k)
+                                  for o in per_design]),
+               "worst": worst, "worst_hz": worst_hz,
+               "metadata": {**result.metadata, "band_hz": [float(freqs[0]), float(freqs[-1])],
+                            "frequencies_solved_on_the_shared_basis": replaced,
+                            "max_indicator_all_frequencies": float(worst.max()),
+                            "evaluation_time_s": round(time.perf_counter() - tick, 3)}}
+        if self.coupled:
+            out["power"] = np.stack([np.asarray(o["power"], float).reshape(freqs.size, k)
+                                     for o in per_design])
+        return out
+
+
+def _run_task(task: _DesignBandTask) -> dict[str, Any]:
+    """``task()``, as a module-level function for :func:`~vibroacoustic.parallel.run_tasks`."""
+    return task()
