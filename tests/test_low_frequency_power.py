@@ -314,7 +314,6 @@ def test_glider_compact_body_is_consistent(glider, medium):
 
     sweep, low = glider(medium)
     body = low.body
-    fluid = sweep.acoustic.fluid
     assert low.drives == ("x", "y", "z")
     np.testing.assert_allclose(np.diag(body.added_mass_coefficients), [0.160, 0.776, 1.290],
                                rtol=0.01)

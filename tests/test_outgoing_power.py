@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.special import eval_legendre, roots_legendre, spherical_jn, spherical_yn
+from scipy.special import eval_legendre, roots_legendre, spherical_jn
 
 from exact.spheres import hankel2, radiating_sphere_power
 from geometry import names
