@@ -135,11 +135,12 @@ def _errors_db(model, frequency_hz, modes=(0, 1, 2)):
     return out
 
 
-def test_released_terms_are_assembled_again_as_they_were(box_mesh):
+def test_released_terms_are_assembled_again_as_they_were(box_model):
     """After :meth:`AcousticModel.release_terms` the terms are gone from the model and
     come back, on first use, equal to the first assembly (to the bit: the same forms on the
-    same mesh) with the same coefficients."""
-    model = _model(box_mesh)
+    same mesh) with the same coefficients. (The module's model: the other tests get the
+    same terms back.)"""
+    model = box_model
     first = [(c, m.copy()) for c, m in model.terms]
     model.release_terms()
     assert model._terms is None

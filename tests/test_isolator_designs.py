@@ -153,6 +153,16 @@ def test_bad_bands_are_refused_before_any_solve(vacuum, monkeypatch, bands, matc
         sweep_designs(vacuum, DESIGNS, FREQ_HZ, bands=bands)
 
 
+@pytest.mark.parametrize("options, match", [
+    (dict(n_workers=0), r"n_workers=0 is not allowed: must be an integer >= 1"),
+    (dict(scheduler="bogus"), r"scheduler='bogus' is not allowed"),
+])
+def test_bad_schedulers_are_refused_before_any_solve(vacuum, monkeypatch, options, match):
+    monkeypatch.setattr(type(vacuum), "run", lambda *a, **k: pytest.fail("solved"))
+    with pytest.raises(ValueError, match=match):
+        sweep_designs(vacuum, DESIGNS, FREQ_HZ, **options)
+
+
 def test_modulus_factor_and_grid():
     from vibroacoustic.materials import DAMPED_RUBBER
     s = modulus_factor(60.0, 0.1, DAMPED_RUBBER)
@@ -198,10 +208,12 @@ def _same_study(got, expected):
                          expected.metadata["design_sweeps"][configuration]["bands"]]
 
 
+@pytest.mark.slow
 def test_band_tasks_on_a_scheduler_give_the_in_process_study(vacuum, study):
     """``scheduler="serial"`` runs each (configuration, band) as a task of
     :func:`~vibroacoustic.parallel.run_tasks`, each on its own copy of the design operator:
-    the same study as the default in-process run, and the report says how it ran."""
+    the same study as the default in-process run, and the report says how it ran.
+    (slow: 39 s on one BLAS thread, measured on 2 cores under the default suite)"""
     serial = sweep_designs(vacuum, DESIGNS, FREQ_HZ, progress=False, n_moments=12,
                            bands=[BAND_EDGE_HZ], scheduler="serial")
     _same_study(serial, study)
