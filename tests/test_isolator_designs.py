@@ -192,9 +192,10 @@ def test_bad_study_requests_are_refused(vacuum):
 
 def _same_study(got, expected):
     """Equal to rounding: the greedy chose the same frequencies, the outputs agree to 1e-6
-    (1e-5 dB) and the indicators to a tenth of the tolerance 1e-3. One BLAS thread against several changes the basis's last digits, and
-    the reduced systems of 12 moments per point amplify that: 3.3e-8 measured, against the
-    1e-3 (0.01 dB) that tells one design or band from another."""
+    (1e-5 dB) and the indicators to a tenth of the tolerance 1e-3. One BLAS thread against
+    several changes the basis's last digits, and the reduced systems of 12 moments per point
+    amplify that: 3.3e-8 measured, against the 1e-3 (0.01 dB) that tells one design or band
+    from another."""
     for configuration in ("two_stage",):
         np.testing.assert_allclose(got.accel[configuration], expected.accel[configuration],
                                    rtol=1e-6)
