@@ -102,15 +102,10 @@ def build_parser() -> argparse.ArgumentParser:
                        "continues, and studies sharing a medium reuse its sweep")
     study.add_argument("--no-checkpoint", action="store_true",
                        help="glider studies: keep no checkpoints")
-    study.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                       help="glider studies: run the configurations on the Dask cluster at "
-                       "ADDRESS (e.g. tcp://10.0.0.5:8786; checkpoints and fields must be "
-                       "on a file system the workers share), or 'serial': one after another "
-                       "here with one BLAS thread, bit for bit what a cluster gives")
-    study.add_argument("--workers", type=int, default=None, metavar="N",
-                       help="glider studies: run the configurations on a local cluster of N "
-                       "processes (each holds its own factorisation: about 11 GB peak on "
-                       "the reference mesh in vacuo)")
+    _add_parallel_options(
+        study, "glider studies: run the configurations",
+        "; checkpoints and fields must be on a file system the workers share",
+        "each holds its own factorisation: about 11 GB peak on the reference mesh in vacuo")
 
     mesh = sub.add_parser("mesh", help="build a glider or ring mesh and render it to PNG",
                           description="Build (or take from the cache) a mesh of the default "
@@ -137,13 +132,8 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("case", type=Path, metavar="CASE.toml", help="the case file")
     solve.add_argument("--out", type=Path, default=None, metavar="DIR",
                        help="output folder (default: ./results/<case name>)")
-    solve.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                       help="solve chunks of frequencies on the Dask cluster at ADDRESS "
-                       "(e.g. tcp://10.0.0.5:8786), or 'serial': one after another here "
-                       "with one BLAS thread")
-    solve.add_argument("--workers", type=int, default=None, metavar="N",
-                       help="solve chunks of frequencies on a local cluster of N processes "
-                       "(each assembles nothing: the operator travels to it once)")
+    _add_parallel_options(solve, "solve chunks of frequencies", "",
+                          "each assembles nothing: the operator travels to it once")
     design = sub.add_parser(
         "design", help="explore ring designs: insertion loss, sag and resonance per design",
         description="Sweep a grid of ring hardnesses (and loss factors) through one reduced "
@@ -184,14 +174,22 @@ def build_parser() -> argparse.ArgumentParser:
     design.add_argument("--no-plots", action="store_true", help="no heat maps")
     design.add_argument("--checkpoint", type=Path, default=None, metavar="DIR",
                         help="checkpoint folder (default DIR/checkpoints of --out)")
-    design.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                        help="run each (configuration, band) design sweep as a task on the "
-                        "Dask cluster at ADDRESS (checkpoints on a shared file system), or "
-                        "'serial': one after another with one BLAS thread")
-    design.add_argument("--workers", type=int, default=None, metavar="N",
-                        help="run those tasks on a local cluster of N processes (each "
-                        "holds its configuration's operator and factorisation)")
+    _add_parallel_options(design, "run each (configuration, band) design sweep",
+                          "; checkpoints on a file system the workers share",
+                          "each holds its configuration's operator and factorisation")
     return parser
+
+
+def _add_parallel_options(parser: argparse.ArgumentParser, what: str, cluster_note: str,
+                          worker_note: str) -> None:
+    """``--scheduler`` and ``--workers`` (checked by :func:`_check_parallel_options`): where
+    ``what`` runs, with what a cluster and each local worker need."""
+    parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                        help=f"{what} on the Dask cluster at ADDRESS (e.g. "
+                        f"tcp://10.0.0.5:8786{cluster_note}), or 'serial': one after another "
+                        "here with one BLAS thread, bit for bit what a cluster gives")
+    parser.add_argument("--workers", type=int, default=None, metavar="N",
+                        help=f"{what} on a local cluster of N processes ({worker_note})")
 
 
 def _explore_designs(args: argparse.Namespace) -> int:
