@@ -75,7 +75,8 @@ class ReducedSurfaceAcceleration:
         yk = y.reshape(y.shape[0], -1)  # (k, r)
         scale = -omega ** 2
         vector = scale * (yk.T @ self.mean_columns)  # (r, 3)
-        square = np.real(np.einsum("jr,jl,lr->r", np.conj(yk), self.gram, yk))
+        # y^H G y as one matrix product (a three-operand einsum would loop without BLAS)
+        square = np.real(np.einsum("jr,jr->r", np.conj(yk), self.gram @ yk))
         rms = omega ** 2 * np.sqrt(np.maximum(square, 0.0) / self.area)
         a = scale * np.tensordot(yk.T, self.columns, axes=1)  # (r, 3, f, q)
         magnitude = np.sqrt(np.sum(np.abs(a) ** 2, axis=1))
@@ -111,5 +112,5 @@ class ReducedWetSurfacePower:
         for ``r`` solutions (an array ``(r,)``)."""
         y = np.asarray(y)
         yk = y.reshape(y.shape[0], -1)
-        power = 0.5 * omega * np.imag(np.einsum("jr,jl,lr->r", yk, self.matrix, np.conj(yk)))
+        power = 0.5 * omega * np.imag(np.einsum("jr,jr->r", yk, self.matrix @ np.conj(yk)))
         return float(power[0]) if y.ndim == 1 else power
