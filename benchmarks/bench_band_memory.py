@@ -5,9 +5,10 @@ Builds the band's :class:`~vibroacoustic.models.glider.GliderSweep` (the studies
 peak during the set-up, and the resident set once the reduced sweep's symmetrically scaled
 copy of one configuration's operator (``scaled_system``) exists beside it: the memory a
 band starts its first factorisation from. With ``--sweep`` it then sweeps the band's
-frequencies of the studies' grid (all three configurations or ``--configurations``, with
-checkpoints in ``--checkpoint-dir``) and reports the sweep's time, its expansion points
-and the peak, the resident set being sampled every 10 s.
+frequencies of the studies' grid (all three configurations, or only those of
+``--configurations``, which are then the only ones built; checkpoints in
+``--checkpoint-dir``) and reports the sweep's time, its expansion points and the peak,
+the resident set being sampled every 10 s.
 
 Usage::
 
@@ -62,7 +63,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--from-hz", type=float, default=0.0,
                         help="with --sweep: the band's frequencies from here (default all)")
     parser.add_argument("--configurations", nargs="+", default=None,
-                        help="with --sweep: sweep only these (default all three)")
+                        help="build and sweep only these (default all three)")
     parser.add_argument("--checkpoint-dir", default=None)
     parser.add_argument("--json", default=None, help="write the report here")
     args = parser.parse_args(argv)
@@ -76,8 +77,12 @@ def main(argv: list[str] | None = None) -> dict:
 
     sampler = Sampler()
     start = time.time()
-    sweep = GliderSweep(**split_bands(args.medium, args.mesh)[BANDS.index(args.band)])
+    options = split_bands(args.medium, args.mesh)[BANDS.index(args.band)]
+    if args.configurations:
+        options["configuration_names"] = tuple(args.configurations)
+    sweep = GliderSweep(**options)
     report: dict = {"mesh": args.mesh, "band": args.band, "medium": args.medium,
+                    "configurations": list(sweep.configurations),
                     "unknowns": int(sweep.active.size), "setup_s": round(sweep.setup_time_s, 1),
                     "resolved_frequency_hz": sweep.resolved_frequency_hz,
                     "setup_peak_gb": round(sampler.peak_since(start), 2),
@@ -94,8 +99,7 @@ def main(argv: list[str] | None = None) -> dict:
         limit = sweep.resolved_frequency_hz
         freq = freq if limit is None else freq[freq <= limit]
         began = time.time()
-        result = sweep.run(freq, checkpoint_dir=args.checkpoint_dir,
-                           configurations=args.configurations)
+        result = sweep.run(freq, checkpoint_dir=args.checkpoint_dir)
         reduced = result.metadata.get("reduced", {})
         report.update({
             "frequencies": int(freq.size), "sweep_s": round(time.time() - began, 1),
