@@ -14,14 +14,16 @@ peak resident memory, and the largest difference of the wing acceleration level 
 run 1 over all frequencies. On two cores ``N = 2`` cannot be faster; the point is the
 memory of the factors spreading over the processes. The reduced sweeps agree to within
 their tolerance (``--tol``, default 1e-3: their bases are built from solutions that differ
-in round-off); direct solves agree to round-off.
+in round-off); direct solves agree to round-off, which ``--refinement-steps`` (iterative
+refinement in the PETSc runs' solves) brings closer to the factorisation-independent
+solution.
 
 Usage::
 
     python benchmarks/bench_mpi_sweep.py [--mesh coarse] [--medium water] [-n 2]
                                          [--freq-min 10 --freq-max 2000 --freq-count 1991]
                                          [--method reduced|direct] [--tol 1e-3]
-                                         [--json out.json]
+                                         [--refinement-steps 0] [--json out.json]
 """
 
 from __future__ import annotations
@@ -42,13 +44,15 @@ import json, resource, sys, time
 import numpy as np
 backend, mesh, medium, out = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4]
 freqs = np.linspace(float(sys.argv[5]), float(sys.argv[6]), int(sys.argv[7]))
-method, tol = sys.argv[8], float(sys.argv[9])
+method, tol, steps = sys.argv[8], float(sys.argv[9]), int(sys.argv[10])
 import vibroacoustic.solve.methods as methods
 import vibroacoustic.solve.reduced.sweep as reduced
 from vibroacoustic.models.glider import GliderSweep
 records = []
 factorize = reduced.factorize
 def recorded(matrix, **options):
+    if backend == "petsc" and steps:
+        options["refinement_steps"] = steps
     lu = factorize(matrix, **options)
     records.append(lu.metadata)
     return lu
@@ -90,17 +94,22 @@ def main() -> None:
     parser.add_argument("--freq-count", type=int, default=1991)
     parser.add_argument("--method", choices=("reduced", "direct"), default="reduced")
     parser.add_argument("--tol", type=float, default=1e-3, help="the reduced sweep's tolerance")
+    parser.add_argument("--refinement-steps", type=int, default=0,
+                        help="iterative refinement steps in the PETSc runs' solves (MUMPS "
+                             "ICNTL(10)); default none")
     parser.add_argument("--json", type=Path, help="also write the measurements here")
     args = parser.parse_args()
     if args.n < 1:
         parser.error(f"-n {args.n} is not allowed: must be >= 1")
+    if args.refinement_steps < 0:
+        parser.error(f"--refinement-steps {args.refinement_steps} is not allowed: must be >= 0")
     launcher = shutil.which("mpirun") or shutil.which("mpiexec")
     if launcher is None:
         parser.error("no mpirun or mpiexec on PATH: install Open MPI (scripts/setup_petsc.sh)")
 
     env = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
     grid = [str(args.freq_min), str(args.freq_max), str(args.freq_count), args.method,
-            str(args.tol)]
+            str(args.tol), str(args.refinement_steps)]
     runs = {"mumps, 1 process": ("mumps", 1), "petsc, 1 process": ("petsc", 1),
             f"petsc, {args.n} MPI processes": ("petsc", args.n)}
     measured: dict[str, dict] = {}
@@ -120,7 +129,8 @@ def main() -> None:
     print(f"{args.mesh} glider, {args.medium}, two stage, drive x, {args.freq_count} "
           f"frequencies {args.freq_min:g}-{args.freq_max:g} Hz: "
           f"{measured['mumps, 1 process']['ranks'][0]['unknowns']} unknowns")
-    print(f"method {args.method}" + (f", tol {args.tol:g}" if args.method == "reduced" else ""))
+    print(f"method {args.method}" + (f", tol {args.tol:g}" if args.method == "reduced" else "")
+          + f", {args.refinement_steps} refinement steps in the PETSc solves")
     print(f"{'run':<24} {'wall s':>8} {'points':>7} {'factor s':>9} {'MUMPS MB':>9} "
           f"{'largest MB':>11} {'peak RSS GiB per process':>26} {'max |dL| dB':>12}")
     table = {}
