@@ -14,9 +14,9 @@ peak resident memory, and the largest difference of the wing acceleration level 
 run 1 over all frequencies. On two cores ``N = 2`` cannot be faster; the point is the
 memory of the factors spreading over the processes. The reduced sweeps agree to within
 their tolerance (``--tol``, default 1e-3: their bases are built from solutions that differ
-in round-off); direct solves agree to round-off, which ``--refinement-steps`` (iterative
-refinement in the PETSc runs' solves) brings closer to the factorisation-independent
-solution.
+in round-off); direct solves agree to round-off. ``--refinement-steps`` adds iterative
+refinement to the PETSc runs' solves (measured on the coarse glider: no closer than the
+spread between runs, docs/cluster.md).
 
 Usage::
 
